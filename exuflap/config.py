@@ -1,0 +1,586 @@
+"""Run and wing configuration: typed, frozen dataclasses, loaded from TOML and validated once.
+
+Every key of a run file (and of a wing file, under ``wing.``) is a dotted path into
+:class:`RunConfig`, usable in files and with ``--set KEY=VALUE`` (interface.md). Keys that a
+file leaves out take the built-in default case's values: the paper's rectangular wing on its
+crank-rocker rig at pitch 20 deg, 6 m/s, 4 Hz, MST-Stall, reduced floating-frame wing.
+
+SI units throughout; angles are degrees at this edge (``_deg``) and radians everywhere inside.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import sys
+import typing
+from dataclasses import dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from .errors import UserError
+
+# --------------------------------------------------------------------------------------------
+# Field helpers: metadata carries the allowed values / bounds so validation and messages are
+# generated from one place.
+
+
+def _f(default, *, choices=None, gt=None, ge=None, le=None, lt=None, doc=""):
+    meta = {"choices": choices, "gt": gt, "ge": ge, "le": le, "lt": lt, "doc": doc}
+    if isinstance(default, (list, dict)) or is_dataclass(default):
+        return field(default_factory=lambda: default, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _sub(cls):
+    return field(default_factory=cls, metadata={"doc": cls.__doc__ or ""})
+
+
+# --------------------------------------------------------------------------------------------
+# Wing file (wings/*.toml)
+
+
+@dataclass(frozen=True)
+class WingAero:
+    """Aerodynamic parameters of the wing section (paper Eq. 19/21, mst-spec 4.4)."""
+
+    eta_s: float = _f(0.04, ge=0.0, le=1.0, doc="leading-edge suction efficiency")
+    cd_friction: float = _f(0.014, ge=0.0, doc="chordwise friction-drag coefficient (Cd)f")
+    cd_cross_upper: float = _f(2.1, ge=0.0, doc="post-stall cross-flow drag, upper surface (Cd)c1")
+    cd_cross_lower: float = _f(2.9, ge=0.0, doc="post-stall cross-flow drag, lower surface (Cd)c2")
+    alpha0_deg: float = _f(0.0, gt=-30.0, lt=30.0, doc="zero-lift angle")
+    alpha_stall_max_deg: float = _f(7.2, gt=0.0, lt=90.0, doc="attached-flow upper limit")
+    alpha_stall_min_deg: float = _f(-9.6, gt=-90.0, lt=0.0, doc="attached-flow lower limit")
+    alpha_dynamic_max_deg: typing.Optional[float] = _f(
+        None, gt=0.0, lt=90.0, doc="dynamic-stall band upper limit (default: aero.dynamic_band_factor x stall)")
+    alpha_dynamic_min_deg: typing.Optional[float] = _f(
+        None, gt=-90.0, lt=0.0, doc="dynamic-stall band lower limit (default: aero.dynamic_band_factor x stall)")
+    cm_ac: float = _f(0.0, doc="section moment coefficient about the aerodynamic centre")
+
+
+@dataclass(frozen=True)
+class Plate:
+    """Uniform isotropic plate of the wing skin."""
+
+    thickness_m: float = _f(0.006, gt=0.0)
+    youngs_modulus_pa: float = _f(3.0e9, gt=0.0)
+    poisson_ratio: float = _f(0.3, ge=0.0, lt=0.5)
+    density_kg_m3: float = _f(160.0, gt=0.0)
+
+
+@dataclass(frozen=True)
+class Spar:
+    """Optional leading-edge spar (round tube); ``outer_diameter_m = 0`` means no spar."""
+
+    outer_diameter_m: float = _f(0.0, ge=0.0)
+    wall_thickness_m: float = _f(0.0, ge=0.0)
+    youngs_modulus_pa: float = _f(70.0e9, gt=0.0)
+    shear_modulus_pa: float = _f(5.0e9, gt=0.0)
+    density_kg_m3: float = _f(1600.0, gt=0.0)
+
+
+@dataclass(frozen=True)
+class WingStructure:
+    """Structure of one wing: a uniform plate plus an optional leading-edge spar."""
+
+    plate: Plate = _sub(Plate)
+    spar: Spar = _sub(Spar)
+
+
+@dataclass(frozen=True)
+class WingConfig:
+    """One rectangular wing (the right one; the left is its mirror image)."""
+
+    file: typing.Optional[str] = _f(None, doc="wing file, relative to the run file; empty = built-in")
+    name: str = _f("rect-ar558")
+    half_span_m: float = _f(0.54, gt=0.0, doc="span of one wing, root to tip")
+    chord_m: float = _f(2 * 0.54 / 5.58, gt=0.0, doc="chord (AR = 2 half_span / chord)")
+    root_offset_m: float = _f(0.0, ge=0.0, doc="distance from the flapping hinge to the wing root")
+    aero: WingAero = _sub(WingAero)
+    structure: WingStructure = _sub(WingStructure)
+
+    @property
+    def area_m2(self) -> float:
+        """Area of both wings (interface.md coefficients)."""
+        return 2.0 * self.half_span_m * self.chord_m
+
+    @property
+    def aspect_ratio(self) -> float:
+        return (2.0 * self.half_span_m) ** 2 / self.area_m2
+
+
+# --------------------------------------------------------------------------------------------
+# Run file (runs/*.toml)
+
+
+@dataclass(frozen=True)
+class FlowConfig:
+    """Free stream."""
+
+    speed_m_s: float = _f(6.0, gt=0.0)
+    density_kg_m3: float = _f(1.225, gt=0.0)
+    viscosity_pa_s: float = _f(1.81e-5, gt=0.0)
+
+
+MOTION_KINDS = ("flap", "plunge")
+DRIVES = ("crank-rocker", "sinusoid")
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """Prescribed motion: root flapping by Eq. 20 or spanwise-uniform heave."""
+
+    kind: str = _f("flap", choices=MOTION_KINDS)
+    drive: str = _f("crank-rocker", choices=DRIVES)
+    frequency_hz: float = _f(4.0, gt=0.0)
+    pitch_deg: float = _f(20.0, ge=-90.0, le=90.0, doc="mean pitch of the flapping axis, theta_bar_a")
+    wing_pitch_deg: float = _f(0.0, ge=-90.0, le=90.0, doc="chord pitch against the flapping axis, theta_bar_w")
+    flap_mean_deg: float = _f(3.16, gt=-90.0, lt=90.0, doc="theta_0 of Eq. 20")
+    flap_amplitude_deg: float = _f(33.13, ge=0.0, lt=90.0, doc="theta_1 of Eq. 20")
+    plunge_amplitude_m: float = _f(0.0, ge=0.0, doc="heave amplitude for kind = plunge")
+
+
+AERO_MODELS = ("mst", "mst-stall", "none")
+
+
+@dataclass(frozen=True)
+class AeroConfig:
+    """Aerodynamic model and the options of mst-spec section 0."""
+
+    model: str = _f("mst-stall", choices=AERO_MODELS)
+    lag: str = _f("fixed-k", choices=("fixed-k", "filter"))
+    strips: int = _f(20, ge=1, le=2000, doc="strips per wing")
+    downwash: str = _f("lag", choices=("lag", "w0"), doc="w in Eq. 13: U(alpha - alpha') or w0")
+    dynamic_band_factor: float = _f(2.0, ge=1.0, doc="dynamic band = factor x stall limits")
+    pitch_rate_factor: float = _f(0.75, ge=0.0, doc="pitch-rate factor of Eq. 18")
+    cross_flow: str = _f("impinging", choices=("impinging", "swapped"))
+    friction: str = _f("constant", choices=("constant", "reynolds"))
+    blend_deg: float = _f(0.0, ge=0.0, le=10.0, doc="width of the smooth regime blend; 0 = sharp")
+    kinematics: str = _f("section-frame", choices=("section-frame", "scalar"))
+
+
+STRUCTURE_MODELS = ("none", "rigid", "ffrf", "beam")
+
+
+@dataclass(frozen=True)
+class StructureConfig:
+    """Structural model of the wings."""
+
+    model: str = _f("ffrf", choices=STRUCTURE_MODELS)
+    modes: int = _f(8, ge=1, le=60, doc="Craig-Bampton eigenmodes of the ffrf wing")
+    span_elements: int = _f(12, ge=1, le=200, doc="plate elements along the span (ffrf)")
+    chord_elements: int = _f(4, ge=1, le=50, doc="plate elements along the chord (ffrf)")
+    beam_elements: int = _f(10, ge=1, le=200, doc="geometrically exact beam elements (beam)")
+    damping_ratio: float = _f(0.02, ge=0.0, lt=1.0, doc="stiffness-proportional damping, matched at mode 1")
+    gravity_m_s2: float = _f(9.81, ge=0.0)
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """Crank-rocker mechanism and test stand (link lengths are synthesized from Eq. 20)."""
+
+    layout: str = _f("full", choices=("full", "half"), doc="both wings, or one wing using the symmetry")
+    synthesis: str = _f("extremes", choices=("extremes", "harmonic"),
+                        doc="match theta_0/theta_1 to the extremes' mid/half range, or to the first harmonic")
+    ground_length_m: float = _f(0.06, gt=0.0, doc="distance crank pivot - rocker pivot")
+    rocker_length_m: float = _f(0.03, gt=0.0, doc="rocker arm from the flapping hinge to the coupler pin")
+    link_density_kg_m3: float = _f(2700.0, gt=0.0)
+    link_section_m: float = _f(0.006, gt=0.0, doc="square cross-section side of the links")
+    ramp_cycles: float = _f(0.5, ge=0.0, doc="crank start-up ramp, in flap cycles")
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Time integration (Exudyn generalized-alpha / Newmark) and coupling."""
+
+    cycles: float = _f(3.0, gt=0.0)
+    step_s: float = _f(1.0e-3, gt=0.0)
+    coupling: str = _f("implicit", choices=("implicit", "explicit", "iterative"))
+    integrator: str = _f("generalized-alpha", choices=("generalized-alpha", "newmark"))
+    spectral_radius: float = _f(0.7, ge=0.0, le=1.0)
+    newton: str = _f("modified", choices=("modified", "full"))
+    relative_tolerance: float = _f(1.0e-6, gt=0.0, lt=1.0)
+    iteration_tolerance: float = _f(1.0e-4, gt=0.0, doc="iterative coupling: elastic-deformation change")
+    max_iterations: int = _f(20, ge=1)
+    evaluate_cycles: float = _f(1.0, gt=0.0, doc="last cycles over which summary statistics are taken")
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """What a run writes."""
+
+    plots: bool = _f(True)
+    every: int = _f(1, ge=1, doc="write every N-th step to timeseries.csv")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A complete case. ``RunConfig()`` is the built-in default case."""
+
+    wing: WingConfig = _sub(WingConfig)
+    flow: FlowConfig = _sub(FlowConfig)
+    motion: MotionConfig = _sub(MotionConfig)
+    aero: AeroConfig = _sub(AeroConfig)
+    structure: StructureConfig = _sub(StructureConfig)
+    rig: RigConfig = _sub(RigConfig)
+    solver: SolverConfig = _sub(SolverConfig)
+    output: OutputConfig = _sub(OutputConfig)
+
+    # Derived values used throughout; kept as properties so they cannot drift from the inputs.
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.motion.frequency_hz
+
+    @property
+    def end_time_s(self) -> float:
+        return self.solver.cycles * self.period_s
+
+    @property
+    def dynamic_pressure_pa(self) -> float:
+        return 0.5 * self.flow.density_kg_m3 * self.flow.speed_m_s ** 2
+
+    def to_dict(self) -> dict:
+        return to_dict(self)
+
+    def with_overrides(self, overrides: dict, *, source="--set") -> "RunConfig":
+        d = self.to_dict()
+        for key, value in overrides.items():
+            _set_dotted(d, key, value, RunConfig, source)
+        return from_dict(RunConfig, d, source=source)
+
+
+# --------------------------------------------------------------------------------------------
+# Generic conversion and validation
+
+
+def _hints(cls):
+    return typing.get_type_hints(cls)
+
+
+def _is_optional(tp):
+    return typing.get_origin(tp) is typing.Union and type(None) in typing.get_args(tp)
+
+
+def _base_type(tp):
+    if _is_optional(tp):
+        return next(a for a in typing.get_args(tp) if a is not type(None))
+    return tp
+
+
+def to_dict(obj) -> dict:
+    """Nested plain dict of a config dataclass (None values are dropped: TOML has no null)."""
+    out = {}
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if is_dataclass(v):
+            out[f.name] = to_dict(v)
+        elif v is not None:
+            out[f.name] = v
+    return out
+
+
+def _did_you_mean(name, options):
+    close = difflib.get_close_matches(name, options, n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def _convert(value, tp, key, source):
+    base = _base_type(tp)
+    if value is None and _is_optional(tp):
+        return None
+    if base is bool:
+        if isinstance(value, bool):
+            return value
+        raise UserError(f"expected true or false, got {value!r}", file=source, key=key)
+    if base is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise UserError(f"expected a whole number, got {value!r}", file=source, key=key)
+        return value
+    if base is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UserError(f"expected a number, got {value!r}", file=source, key=key)
+        value = float(value)
+        if not math.isfinite(value):
+            raise UserError(f"expected a finite number, got {value!r}", file=source, key=key)
+        return value
+    if base is str:
+        if not isinstance(value, str):
+            raise UserError(f"expected a string, got {value!r}", file=source, key=key)
+        return value
+    raise TypeError(f"unsupported field type {tp} for {key}")  # pragma: no cover
+
+
+def _check_bounds(value, meta, key, source):
+    if value is None:
+        return
+    choices = meta.get("choices")
+    if choices and value not in choices:
+        allowed = ", ".join(f"'{c}'" for c in choices)
+        raise UserError(f"'{value}' is not allowed; allowed values: {allowed}"
+                        + _did_you_mean(str(value), choices), file=source, key=key)
+    for name, op, text in (("gt", float.__gt__, ">"), ("ge", float.__ge__, ">="),
+                           ("lt", float.__lt__, "<"), ("le", float.__le__, "<=")):
+        bound = meta.get(name)
+        if bound is not None and not op(float(value), float(bound)):
+            raise UserError(f"must be {text} {bound}, got {value}", file=source, key=key)
+
+
+def from_dict(cls, data: dict, *, source=None, prefix=""):
+    """Build dataclass ``cls`` from a nested dict, defaults for what is missing.
+
+    Unknown keys are user errors with a did-you-mean; types and bounds are checked here, once.
+    """
+    if not isinstance(data, dict):
+        raise UserError(f"expected a table, got {data!r}", file=source, key=prefix.rstrip(".") or None)
+    hints = _hints(cls)
+    names = [f.name for f in fields(cls)]
+    for k in data:
+        if k not in names:
+            raise UserError(f"unknown key{_did_you_mean(k, names)}; known keys here: {', '.join(names)}",
+                            file=source, key=prefix + k)
+    kwargs = {}
+    for f in fields(cls):
+        if f.name not in data:
+            continue
+        key = prefix + f.name
+        tp = hints[f.name]
+        if is_dataclass(tp):
+            kwargs[f.name] = from_dict(tp, data[f.name], source=source, prefix=key + ".")
+        else:
+            v = _convert(data[f.name], tp, key, source)
+            _check_bounds(v, f.metadata, key, source)
+            kwargs[f.name] = v
+    obj = cls(**kwargs)
+    check = getattr(_CROSS_CHECKS, cls.__name__, None)
+    if check:
+        check(obj, source, prefix)
+    return obj
+
+
+def _field_type_at(cls, parts, key, source):
+    tp = cls
+    for i, p in enumerate(parts):
+        if not is_dataclass(tp):
+            raise UserError(f"'{'.'.join(parts[:i])}' is a value, not a table", file=source, key=key)
+        hints = _hints(tp)
+        if p not in hints:
+            names = list(hints)
+            raise UserError(f"unknown key{_did_you_mean(p, names)}; known keys here: {', '.join(names)}",
+                            file=source, key=key)
+        tp = hints[p]
+    return tp
+
+
+def _set_dotted(d: dict, key: str, value, root_cls, source):
+    parts = key.split(".")
+    _field_type_at(root_cls, parts, key, source)
+    node = d
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+        if not isinstance(node, dict):  # pragma: no cover - guarded by _field_type_at
+            raise UserError("not a table", file=source, key=key)
+    node[parts[-1]] = value
+
+
+def parse_value(text: str, key: str, root_cls=None, source="--set"):
+    """Parse a ``--set`` value, typed from the schema: TOML literal, or a bare string."""
+    root_cls = root_cls or RunConfig
+    tp = _field_type_at(root_cls, key.split("."), key, source)
+    if is_dataclass(tp):
+        raise UserError("is a table; set one of its keys", file=source, key=key)
+    base = _base_type(tp)
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        if base is str:
+            return text
+        raise UserError(f"cannot read {text!r} as a value", file=source, key=key) from None
+    if base is str and not isinstance(value, str):
+        return text  # e.g. a name that happens to look like a number
+    return value
+
+
+def parse_set_options(items) -> dict:
+    """``["a.b=1", ...]`` -> ``{"a.b": 1}`` (values typed from the schema)."""
+    out = {}
+    for item in items or ():
+        if "=" not in item:
+            raise UserError(f"--set takes KEY=VALUE, got {item!r}", key=None)
+        k, v = item.split("=", 1)
+        k = k.strip()
+        out[k] = parse_value(v.strip(), k)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Cross-field checks (run after each table is built)
+
+
+class _CROSS_CHECKS:
+    @staticmethod
+    def WingAero(a: WingAero, source, prefix):
+        if not a.alpha_stall_min_deg < a.alpha0_deg < a.alpha_stall_max_deg:
+            raise UserError(
+                f"stall limits in the wrong order: need alpha_stall_min_deg ({a.alpha_stall_min_deg}) "
+                f"< alpha0_deg ({a.alpha0_deg}) < alpha_stall_max_deg ({a.alpha_stall_max_deg})",
+                file=source, key=prefix + "alpha_stall_min_deg")
+        if a.alpha_dynamic_max_deg is not None and a.alpha_dynamic_max_deg < a.alpha_stall_max_deg:
+            raise UserError("alpha_dynamic_max_deg must be >= alpha_stall_max_deg",
+                            file=source, key=prefix + "alpha_dynamic_max_deg")
+        if a.alpha_dynamic_min_deg is not None and a.alpha_dynamic_min_deg > a.alpha_stall_min_deg:
+            raise UserError("alpha_dynamic_min_deg must be <= alpha_stall_min_deg",
+                            file=source, key=prefix + "alpha_dynamic_min_deg")
+
+    @staticmethod
+    def Spar(s: Spar, source, prefix):
+        if s.outer_diameter_m > 0 and not 0 < s.wall_thickness_m <= s.outer_diameter_m / 2:
+            raise UserError("wall_thickness_m must be > 0 and <= outer_diameter_m / 2",
+                            file=source, key=prefix + "wall_thickness_m")
+
+    @staticmethod
+    def RunConfig(c: RunConfig, source, prefix):
+        quarter = c.period_s / 4.0
+        if c.solver.step_s > quarter:
+            raise UserError(f"step {c.solver.step_s} s is larger than a quarter flap cycle ({quarter:g} s)",
+                            file=source, key="solver.step_s")
+        if c.solver.evaluate_cycles > c.solver.cycles:
+            raise UserError(f"evaluate_cycles ({c.solver.evaluate_cycles}) exceeds cycles ({c.solver.cycles})",
+                            file=source, key="solver.evaluate_cycles")
+        if c.motion.kind == "plunge" and c.structure.model != "none":
+            raise UserError("kind 'plunge' is a prescribed rigid analysis; it needs structure.model = 'none'",
+                            file=source, key="motion.kind")
+
+
+# --------------------------------------------------------------------------------------------
+# Files
+
+
+def read_toml(path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise UserError("file not found" if not path.exists() else "not a file", file=path)
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"TOML syntax error: {exc}", file=path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"cannot read: {exc}", file=path) from None
+
+
+def _merge(base: dict, top: dict) -> dict:
+    out = dict(base)
+    for k, v in top.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _resolve_wing(data: dict, base_dir: Path, source) -> dict:
+    """Replace ``wing.file`` by the wing file's contents, with the run's wing keys on top."""
+    wing = data.get("wing")
+    if wing is None:
+        return data
+    if not isinstance(wing, dict):
+        raise UserError("expected a table", file=source, key="wing")
+    file = wing.get("file")
+    if file:
+        if not isinstance(file, str):
+            raise UserError("expected a path string", file=source, key="wing.file")
+        wpath = (base_dir / file).resolve()
+        wdata = read_toml(wpath)
+        # Check the wing file alone first, so errors name the wing file and its key.
+        from_dict(WingConfig, wdata, source=wpath, prefix="")
+        wing = _merge(wdata, {k: v for k, v in wing.items() if k != "file"})
+        wing["file"] = str(wpath)
+    return {**data, "wing": wing}
+
+
+def load_wing(path) -> WingConfig:
+    """A wing file alone (``exuflap info WING_FILE``)."""
+    path = Path(path)
+    data = read_toml(path)
+    data = {**data, "file": str(path.resolve())}
+    return from_dict(WingConfig, data, source=path)
+
+
+SWEEP_KEY = "sweep"
+
+
+def load_run(path=None, overrides=None, *, allow_sweep=False):
+    """Load a run file (or the built-in default case when ``path`` is None), apply ``--set``.
+
+    Returns ``RunConfig``; with ``allow_sweep`` returns ``(RunConfig, sweep_table)``.
+    """
+    data, source, base_dir = {}, None, Path.cwd()
+    if path is not None:
+        source = Path(path)
+        data = read_toml(source)
+        base_dir = source.resolve().parent
+        if is_wing_file(data):
+            raise UserError("this is a wing file; a run file has tables wing, flow, motion, ...",
+                            file=source)
+    sweep = data.pop(SWEEP_KEY, None)
+    if sweep is not None and not allow_sweep:
+        raise UserError("a sweep file goes to 'exuflap sweep', not 'exuflap run'", file=source, key="sweep")
+    data = _resolve_wing(data, base_dir, source)
+    cfg = from_dict(RunConfig, data, source=source)
+    if overrides:
+        if "wing.file" in overrides:
+            d = cfg.to_dict()
+            d["wing"] = {"file": overrides["wing.file"]}
+            d = _resolve_wing(d, Path.cwd(), "--set")
+            cfg = from_dict(RunConfig, d, source="--set")
+            overrides = {k: v for k, v in overrides.items() if k != "wing.file"}
+        cfg = cfg.with_overrides(overrides)
+    if allow_sweep:
+        return cfg, sweep
+    return cfg
+
+
+def is_wing_file(data: dict) -> bool:
+    return "half_span_m" in data or "chord_m" in data
+
+
+def dump_toml(d: dict, _prefix="") -> str:
+    """Minimal TOML writer for config dicts (numbers, strings, booleans, lists, tables)."""
+    lines, tables = [], []
+    for k, v in d.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    out = "\n".join(lines)
+    for k, v in tables:
+        name = f"{_prefix}{k}"
+        body = dump_toml(v, name + ".")
+        out += f"\n\n[{name}]\n{body}" if body.strip() else ""
+    return out.strip() + "\n"
+
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(v)  # pragma: no cover
+
+
+def all_keys(cls=RunConfig, prefix="") -> list:
+    """Every settable dotted key (for help texts and did-you-mean)."""
+    out = []
+    for name, tp in _hints(cls).items():
+        if is_dataclass(tp):
+            out += all_keys(tp, prefix + name + ".")
+        else:
+            out.append(prefix + name)
+    return out
