@@ -1,0 +1,63 @@
+"""One case, end to end: the prescribed rigid analysis or the Exudyn rig, wrapped as a Result.
+
+``run(cfg)`` is what ``exuflap run`` calls. It dispatches on ``structure.model``:
+``"none"`` -> :func:`exuflap.prescribed.simulate_prescribed` (pure numpy, no Exudyn);
+otherwise -> :func:`exuflap.rig.solver.simulate_rig` with the strip-load coupling of
+:mod:`exuflap.coupling` (none for ``aero.model = "none"``, a wind-off run).
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from .config import RunConfig
+
+
+def aero_options_record(cfg: RunConfig) -> dict:
+    """The aerodynamic choices of mst-spec section 0 that produced a result."""
+    from .aero_config import aero_inputs_from_config
+
+    params, options = aero_inputs_from_config(cfg)
+    rec = options.as_dict()
+    rec["aero_model"] = cfg.aero.model
+    rec["structure_model"] = cfg.structure.model
+    rec["coupling"] = cfg.solver.coupling if cfg.structure.model != "none" else "prescribed"
+    rec["alpha_dynamic_max_deg"] = float(params.alpha_dynamic_max * 180.0 / 3.141592653589793)
+    rec["alpha_dynamic_min_deg"] = float(params.alpha_dynamic_min * 180.0 / 3.141592653589793)
+    return rec
+
+
+def simulate_columns(cfg: RunConfig) -> dict:
+    """Time series of one case as a dict of equal-length 1-D arrays (interface.md names)."""
+    if cfg.structure.model == "none":
+        from .prescribed import simulate_prescribed
+
+        return simulate_prescribed(cfg)
+    from .rig.solver import simulate_rig
+
+    coupling = None
+    if cfg.aero.model != "none":
+        from .coupling import StripCoupling
+
+        coupling = StripCoupling(cfg)
+    return simulate_rig(cfg, coupling)
+
+
+def run(cfg: RunConfig, out_dir=None, *, plots=None):
+    """Simulate ``cfg``; write ``timeseries.csv``, ``summary.json`` and plots to ``out_dir`` if given."""
+    from .results import Result
+
+    t0 = time.perf_counter()
+    columns = simulate_columns(cfg)
+    wall = time.perf_counter() - t0
+    steps = max(len(columns["time_s"]) - 1, 0)
+    result = Result(
+        config=cfg,
+        columns=columns,
+        options=aero_options_record(cfg),
+        timing={"wall_s": wall, "simulated_s": float(columns["time_s"][-1]) if steps else 0.0,
+                "steps": steps},
+    )
+    if out_dir is not None:
+        result.write(Path(out_dir), plots=cfg.output.plots if plots is None else plots)
+    return result
