@@ -7,3 +7,5 @@ __version__ = "0.1.0"
 
 from .config import RunConfig, load_run, load_wing  # noqa: E402,F401
 from .errors import SimulationError, UserError  # noqa: E402,F401
+from .cli import info, run  # noqa: E402,F401  (Python API = the CLI commands)
+from . import compare, sweep  # noqa: E402,F401  (callable modules: exuflap.sweep(...), exuflap.compare(...))

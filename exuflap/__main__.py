@@ -1,0 +1,6 @@
+"""``python -m exuflap ...`` is the ``exuflap`` command."""
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,324 @@
+"""The ``exuflap`` command line (interface.md) and the Python API of the same names.
+
+Exit codes: 0 ok; 2 user error (one line ``exuflap: error: <message>`` on stderr naming the
+file, the key and what is allowed; no traceback); 1 failed simulation (the message names the
+simulated time and the likely cause; no partial results are left).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from .config import RunConfig, all_keys, is_wing_file, load_run, load_wing, parse_set_options, read_toml
+from .errors import SimulationError, UserError
+
+PROG = "exuflap"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises UserError (one line, exit 2) instead of printing usage and exiting."""
+
+    def error(self, message):
+        raise UserError(f"{message} (see '{self.prog} --help')")
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _default_out(file, stem_default="default") -> Path:
+    return Path.cwd() / "out" / (Path(file).stem if file else stem_default)
+
+
+# --------------------------------------------------------------------------------------------
+# Python API
+
+
+def _overrides(overrides: dict | None, kwargs: dict) -> dict:
+    """``motion__pitch_deg=10`` (Python keyword) or ``{"motion.pitch_deg": 10}`` -> dotted keys."""
+    out = dict(overrides or {})
+    out.update({k.replace("__", "."): v for k, v in kwargs.items()})
+    return out
+
+
+def _simulate(cfg: RunConfig, out_dir, plots):
+    """The lead's ``exuflap.simulate.run`` (imported late: tests replace this function)."""
+    from .simulate import run as simulate_run
+
+    return simulate_run(cfg, out_dir=out_dir, plots=plots)
+
+
+def run(config_or_path=None, out_dir=None, *, plots=None, overrides=None, **kw):
+    """Run one case: ``run("runs/x.toml", "out/x", motion__pitch_deg=10)`` or ``run(RunConfig())``.
+
+    Keyword overrides use ``__`` for the dots of a key (or pass ``overrides={"a.b": v}``);
+    values are checked like ``--set``. Returns the :class:`exuflap.results.Result`.
+    """
+    ov = _overrides(overrides, kw)
+    if isinstance(config_or_path, RunConfig):
+        cfg = config_or_path.with_overrides(ov) if ov else config_or_path
+    else:
+        cfg = load_run(config_or_path, ov)
+    return _run_cfg(cfg, out_dir, plots)
+
+
+def _run_cfg(cfg, out_dir, plots):
+    out = Path(out_dir) if out_dir is not None else None
+    existed = out is not None and out.exists()
+    try:
+        return _simulate(cfg, out, plots)
+    except SimulationError:
+        # Result.write is atomic, so a folder that was not there before and has no summary is
+        # debris of a failed run: remove it (never a folder the user already had).
+        if out is not None and not existed and out.exists() and not (out / "summary.json").exists():
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+
+def info(path=None, overrides=None, **kw) -> dict:
+    """Derived data of a wing or run file: planform, mass, clamped-wing frequencies, mechanism."""
+    ov = _overrides(overrides, kw)
+    if path is not None and is_wing_file(read_toml(path)):
+        cfg = RunConfig(wing=load_wing(path))
+        cfg = cfg.with_overrides(ov) if ov else cfg
+        source = "wing file"
+    else:
+        cfg = load_run(path, ov)
+        source = "run file" if path is not None else "built-in default case"
+    w = cfg.wing
+    out = {"source": source, "file": str(path) if path is not None else None, "wing": w.name,
+           "half_span_m": w.half_span_m, "chord_m": w.chord_m, "area_m2": w.area_m2,
+           "aspect_ratio": w.aspect_ratio, "mass_kg": None, "frequencies_hz": [],
+           "link_lengths_m": None, "flap_harmonics_deg": None, "notes": []}
+    try:
+        from .rig.wings import clamped_frequencies, wing_mass_kg
+    except ImportError as exc:
+        out["notes"].append(f"mass and frequencies unavailable: {exc}")
+    else:
+        out["mass_kg"] = float(wing_mass_kg(cfg))
+        model = cfg.structure.model if cfg.structure.model in ("ffrf", "beam") else "ffrf"
+        freqs = clamped_frequencies(cfg, model, 6)
+        out["frequencies_hz"] = sorted(({"mode": str(f["mode"]), "hz": float(f["hz"])} for f in freqs),
+                                       key=lambda f: f["hz"])
+        out["frequencies_model"] = model
+    try:
+        from .rig.crank_rocker import CrankRocker
+    except ImportError as exc:
+        out["notes"].append(f"mechanism unavailable: {exc}")
+    else:
+        cr = CrankRocker.from_config(cfg)
+        out["link_lengths_m"] = {k: float(v) for k, v in dict(cr.link_lengths()).items()}
+        harm = None
+        for name in ("harmonics_deg", "waveform_harmonics", "harmonics"):
+            fn = getattr(cr, name, None)
+            if callable(fn):
+                harm = fn()
+                break
+        if harm is not None:
+            out["flap_harmonics_deg"] = _jsonable(harm)
+    return out
+
+
+def _jsonable(x):
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    return x
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+
+
+_EPILOGS = {
+    "run": "example:\n  exuflap run runs/paper-rect.toml --set motion.pitch_deg=10 --set aero.model=mst --out out/p10\n"
+           "  exuflap run            # the built-in default case, into out/default",
+    "sweep": "example:\n  exuflap sweep runs/example-sweep.toml --jobs 2\n"
+             "  exuflap sweep runs/example-sweep.toml --scheduler tcp://127.0.0.1:8786",
+    "info": "example:\n  exuflap info wings/rect-ar558.toml --json\n  exuflap info runs/paper-rect.toml --set wing.chord_m=0.2",
+    "identify": "example:\n  exuflap identify static.csv --wing wings/rect-ar558.toml --write wings/fitted.toml",
+    "plot": "example:\n  exuflap plot out/default",
+    "compare": "example:\n  exuflap compare out/default measured.csv --out out/default/compare.json\n"
+               "  (measured.csv header e.g. time_s,loadcell_vertical_gf,loadcell_horizontal_gf)",
+}
+
+
+def _parser() -> argparse.ArgumentParser:
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = _Parser(prog=PROG, description="Loads of a flexible flapping wing on its wind-tunnel rig "
+                "(MST / MST-Stall strips + Exudyn).", formatter_class=fmt,
+                epilog="example:\n  exuflap run --set structure.model=none --set solver.cycles=2\n"
+                       "every key of a run file can be set with --set KEY=VALUE; "
+                       f"{len(all_keys())} keys, e.g. flow.speed_m_s, motion.pitch_deg, aero.model")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    def add(name, help_):
+        return sub.add_parser(name, help=help_, description=help_, epilog=_EPILOGS[name], formatter_class=fmt)
+
+    def sets(q):
+        q.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                       help="override one key, e.g. --set flow.speed_m_s=8 (repeatable)")
+
+    q = add("run", "run one case (no file: the built-in default case)")
+    q.add_argument("run_file", nargs="?", metavar="RUN_FILE")
+    sets(q)
+    q.add_argument("--out", metavar="DIR", help="output folder (default out/<run-file stem or 'default'>)")
+    q.add_argument("--no-plots", action="store_true", help="do not draw PNG plots")
+
+    q = add("sweep", "run many cases from a run file with a [sweep] table")
+    q.add_argument("sweep_file", metavar="SWEEP_FILE")
+    sets(q)
+    q.add_argument("--jobs", type=int, default=1, metavar="N", help="local worker processes (default 1)")
+    q.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster instead")
+    q.add_argument("--out", metavar="DIR", help="output folder (default out/<sweep-file stem>)")
+    q.add_argument("--no-plots", action="store_true", help="no per-case plots (the sweep plot is drawn)")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    q = add("info", "derived data of a wing or run file: area, AR, mass, frequencies, mechanism")
+    q.add_argument("file", metavar="WING_OR_RUN_FILE")
+    sets(q)
+    q.add_argument("--json", action="store_true", help="one JSON object instead of a table")
+
+    q = add("identify", "fit a wing's aerodynamic parameters to static CL/CD data")
+    q.add_argument("static_csv", metavar="STATIC_CSV")
+    q.add_argument("--wing", required=True, metavar="WING_FILE")
+    q.add_argument("--write", metavar="OUT_WING_FILE", help="write the fitted wing file here")
+
+    q = add("plot", "redraw a run's or a sweep's plots from its files")
+    q.add_argument("dir", metavar="DIR")
+
+    q = add("compare", "compare a run with measured load-cell time series")
+    q.add_argument("run_dir", metavar="RUN_DIR")
+    q.add_argument("measured_csv", metavar="MEASURED_CSV")
+    q.add_argument("--out", metavar="FILE", help="compare.json path (default RUN_DIR/compare.json)")
+    return p
+
+
+def _cmd_run(a):
+    cfg = load_run(a.run_file, parse_set_options(a.sets))
+    out = Path(a.out) if a.out else _default_out(a.run_file)
+    plots = False if a.no_plots else cfg.output.plots
+    res = _run_cfg(cfg, out, plots)
+    m = res.summary()["mean"] if res is not None else {}
+    shown = [k for k in ("lift_N", "thrust_N", "CL", "CT", "loadcell_vertical_N", "loadcell_horizontal_N") if k in m]
+    print(f"wrote {out}")
+    for k in shown:
+        print(f"  mean {k:<22} {m[k]: .6g}")
+    return 0
+
+
+def _cmd_sweep(a):
+    from .sweep import load_sweep, run_sweep
+
+    base, mode, flat, cases = load_sweep(a.sweep_file, parse_set_options(a.sets))
+    if a.jobs < 1:
+        raise UserError(f"must be a whole number >= 1, got {a.jobs}", key="--jobs")
+    out = Path(a.out) if a.out else _default_out(a.sweep_file)
+    res = run_sweep(base, mode, flat, cases, out, jobs=a.jobs, scheduler=a.scheduler,
+                    plots=False if a.no_plots else None, quiet=a.quiet)
+    counts = {}
+    for r in res["records"]:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    print(f"wrote {res['csv']} ({len(res['records'])} cases: "
+          + ", ".join(f"{n} {s}" for s, n in counts.items()) + ")")
+    if res["failed"]:
+        for r in res["records"]:
+            if r["status"] == "failed":
+                print(f"exuflap: case {r['case']} failed: {_one_line(r['error'])}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_info(a):
+    d = info(a.file, parse_set_options(a.sets))
+    if a.json:
+        print(json.dumps(_jsonable(d), indent=1))
+        return 0
+    print(f"{d['source']}: {d['file'] or '-'}   wing '{d['wing']}'")
+    print(f"  half span        {d['half_span_m']:.4g} m    chord {d['chord_m']:.4g} m")
+    print(f"  area (2 wings)   {d['area_m2']:.5g} m^2")
+    print(f"  aspect ratio     {d['aspect_ratio']:.4g}")
+    print(f"  mass             {d['mass_kg']:.4g} kg" if d["mass_kg"] is not None else "  mass             n/a")
+    if d["frequencies_hz"]:
+        print(f"  clamped-wing natural frequencies ({d.get('frequencies_model', '')}):")
+        for f in d["frequencies_hz"]:
+            print(f"    {f['mode']:<14} {f['hz']:10.3f} Hz")
+    if d["link_lengths_m"]:
+        print("  crank-rocker link lengths:")
+        for k, v in d["link_lengths_m"].items():
+            print(f"    {k:<14} {v * 1000:10.3f} mm")
+    if d["flap_harmonics_deg"] is not None:
+        print(f"  flapping waveform harmonics [deg]: {d['flap_harmonics_deg']}")
+    for n in d["notes"]:
+        print(f"  note: {n}")
+    return 0
+
+
+def _cmd_identify(a):
+    try:
+        from .aero.identify import identify_file
+    except ImportError as exc:
+        raise UserError(f"identify is not available in this build: {exc}") from None
+    d = identify_file(a.static_csv, a.wing, write_to=a.write)
+    print(json.dumps(_jsonable(d), indent=1))
+    return 0
+
+
+def _cmd_plot(a):
+    from .plots import plot_dir
+
+    for p in plot_dir(a.dir):
+        print(f"wrote {p}")
+    return 0
+
+
+def _cmd_compare(a):
+    from .compare import compare as do_compare
+
+    r = do_compare(a.run_dir, a.measured_csv, a.out)
+    al = r["alignment"]
+    print(f"aligned by {al['method']}: measured lags the run by {al['measured_lag_s']:.5f} s "
+          f"({al['measured_lag_cycles']:.4f} cycle)")
+    print(f"  {'force':<11}{'mean run':>11}{'mean meas':>11}{'mean err':>11}{'ampl err':>11}{'RMS diff':>11}  [N]")
+    for d in ("vertical", "horizontal"):
+        m = r[d]
+        print(f"  {d:<11}{m['mean_run_N']:11.4g}{m['mean_measured_N']:11.4g}{m['mean_error_N']:11.4g}"
+              f"{m['amplitude_error_N']:11.4g}{m['rms_difference_N']:11.4g}")
+    print(f"wrote {a.out or Path(a.run_dir) / 'compare.json'}")
+    return 0
+
+
+_COMMANDS = {"run": _cmd_run, "sweep": _cmd_sweep, "info": _cmd_info, "identify": _cmd_identify,
+             "plot": _cmd_plot, "compare": _cmd_compare}
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``exuflap`` console script and ``python -m exuflap``."""
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+        return _COMMANDS[args.command](args)
+    except UserError as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except SimulationError as exc:
+        print(f"{PROG}: simulation failed: {_one_line(exc)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except SystemExit as exc:  # --help / --version from argparse
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

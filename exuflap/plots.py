@@ -1,0 +1,184 @@
+"""PNG plots of a run, a rig run (like the paper's Fig. 4) and a sweep (matplotlib, Agg, headless).
+
+``plot_run(result, out_dir)``: ``cycle.png``: CL and CT over the last flap cycle (phase 0..1)
+with the fractions of strips in each regime (attached / dynamic stall / separated, mst-spec 4.3)
+shaded; for a rig run also ``loadcell.png``: vertical and horizontal load-cell force with their
+aerodynamic and inertial parts (interface.md: loadcell = aero + inertial), tip deflection and
+twist, over one cycle. ``plot_sweep(rows, keys, out_dir)``: ``sweep.png``: the mean load-cell
+forces (mean lift and thrust without a rig) against each swept key. ``plot_dir(dir)`` redraws
+from the files (``exuflap plot DIR``).
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UserError
+
+REGIMES = (("attached_fraction", "attached", "#cfe8cf"),
+           ("dynamic_stall_fraction", "dynamic stall", "#ffe4a8"),
+           ("separated_fraction", "separated", "#f4b6b6"))
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)  # headless: never needs a display
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def last_cycle(columns: dict, period_s: float):
+    """Indices of the last full cycle and its phase 0..1 (phase 0 = start of that cycle)."""
+    t = np.asarray(columns["time_s"], dtype=float)
+    t0 = t[-1] - period_s
+    sel = t >= t0 - 1e-9 * period_s
+    return sel, (t[sel] - t0) / period_s
+
+
+def plot_run(result, out_dir) -> list:
+    """Write the run's PNGs into ``out_dir``; returns their paths."""
+    plt = _plt()
+    out_dir = Path(out_dir)
+    cols, cfg = result.columns, result.config
+    sel, phase = last_cycle(cols, cfg.period_s)
+    paths = []
+
+    # --- CL, CT and regimes over the last cycle
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True,
+                             gridspec_kw={"height_ratios": [2, 2, 1]})
+    for ax, name in zip(axes[:2], ("CL", "CT")):
+        if name in cols:
+            ax.plot(phase, np.asarray(cols[name])[sel], "k-", lw=1.5)
+        ax.set_ylabel(name)
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.grid(alpha=0.3)
+    fr = [(np.asarray(cols[c])[sel], lab, col) for c, lab, col in REGIMES if c in cols]
+    ax = axes[2]
+    if fr:
+        ax.stackplot(phase, *[f[0] for f in fr], labels=[f[1] for f in fr], colors=[f[2] for f in fr])
+        ax.legend(loc="upper right", fontsize=7, ncol=3)
+        # Shade the coefficient panels by the dominant regime too, so stall is visible there.
+        dom = np.argmax(np.vstack([f[0] for f in fr]), axis=0)
+        for a in axes[:2]:
+            for j, (_, _, colr) in enumerate(fr):
+                a.fill_between(phase, 0, 1, where=dom == j, color=colr, alpha=0.5,
+                               transform=a.get_xaxis_transform(), lw=0)
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("strip fraction")
+    ax.set_xlabel("flap phase (last cycle)")
+    ax.set_xlim(0, 1)
+    axes[0].set_title(f"{cfg.aero.model}, U = {cfg.flow.speed_m_s:g} m/s, f = {cfg.motion.frequency_hz:g} Hz, "
+                      f"pitch = {cfg.motion.pitch_deg:g} deg", fontsize=9)
+    fig.tight_layout()
+    p = out_dir / "cycle.png"
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    paths.append(p)
+
+    # --- rig: load cells (paper Fig. 4)
+    if "loadcell_vertical_N" in cols:
+        fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+        for ax, d in zip(axes[0], ("vertical", "horizontal")):
+            lc = np.asarray(cols[f"loadcell_{d}_N"])[sel]
+            ax.plot(phase, lc, "k-", lw=1.6, label="load cell")
+            if f"inertial_{d}_N" in cols:
+                ine = np.asarray(cols[f"inertial_{d}_N"])[sel]
+                ax.plot(phase, lc - ine, "b--", lw=1.0, label="aerodynamic")
+                ax.plot(phase, ine, "r:", lw=1.0, label="inertial")
+            ax.axhline(0.0, color="0.6", lw=0.6)
+            ax.set_ylabel(f"{d} force [N]")
+            ax.set_title(f"{d} (mean {np.mean(lc):.3g} N)", fontsize=9)
+            ax.legend(fontsize=7)
+            ax.grid(alpha=0.3)
+        for ax, (c, lab) in zip(axes[1], (("tip_deflection_m", "tip deflection [m]"),
+                                          ("tip_twist_deg", "tip twist [deg]"))):
+            if c in cols:
+                ax.plot(phase, np.asarray(cols[c])[sel], "g-", lw=1.2)
+            ax.set_ylabel(lab)
+            ax.set_xlabel("flap phase (last cycle)")
+            ax.grid(alpha=0.3)
+        fig.tight_layout()
+        p = out_dir / "loadcell.png"
+        fig.savefig(p, dpi=90)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+def _num(values):
+    try:
+        return np.array([float(v) for v in values]), None
+    except ValueError:
+        cats = list(dict.fromkeys(values))
+        return np.array([cats.index(v) for v in values], dtype=float), cats
+
+
+def plot_sweep(rows: list, keys: list, out_dir) -> Path:
+    """``sweep.png``: mean forces against each swept key (one line per combination of the others).
+
+    ``rows`` are ``sweep.csv`` rows as dicts of strings; failed cases have no means and are left out.
+    """
+    plt = _plt()
+    ok = [r for r in rows if r.get("status") in ("ok", "cached")]
+    header = list(rows[0]) if rows else []
+    if "mean_loadcell_vertical_N" in header and any(r.get("mean_loadcell_vertical_N") for r in ok):
+        ys = (("mean_loadcell_vertical_N", "mean vertical load cell [N]"),
+              ("mean_loadcell_horizontal_N", "mean horizontal load cell [N]"))
+    else:
+        ys = (("mean_lift_N", "mean lift [N]"), ("mean_thrust_N", "mean thrust [N]"))
+    nk = max(len(keys), 1)
+    fig, axes = plt.subplots(2, nk, figsize=(4.5 * nk, 6.5), squeeze=False)
+    for j, key in enumerate(keys):
+        others = [k for k in keys if k != key]
+        groups = {}
+        for r in ok:
+            groups.setdefault(tuple(r[k] for k in others), []).append(r)
+        for i, (ycol, ylab) in enumerate(ys):
+            ax = axes[i, j]
+            for g, rs in groups.items():
+                x, cats = _num([r[key] for r in rs])
+                y = np.array([float(r[ycol]) if r.get(ycol) not in (None, "") else np.nan for r in rs])
+                order = np.argsort(x, kind="stable")
+                label = ", ".join(f"{k}={v}" for k, v in zip(others, g)) or None
+                ax.plot(x[order], y[order], "o-", label=label)
+                if cats:
+                    ax.set_xticks(range(len(cats)), cats)
+            ax.set_xlabel(key)
+            ax.set_ylabel(ylab)
+            ax.grid(alpha=0.3)
+            if others and len(groups) <= 8:
+                ax.legend(fontsize=7)
+    fig.tight_layout()
+    p = Path(out_dir) / "sweep.png"
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    return p
+
+
+def read_sweep_csv(path):
+    """``sweep.csv`` -> (rows as dicts, swept keys = the columns between 'error' and the means)."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+        fh.seek(0)
+        header = next(csv.reader(fh), [])
+    keys = [h for h in header if h not in ("case", "status", "error") and not h.startswith("mean_")]
+    return rows, keys
+
+
+def plot_dir(path) -> list:
+    """Redraw the plots of a run folder or a sweep folder from its files."""
+    path = Path(path)
+    if not path.is_dir():
+        raise UserError("no such folder" if not path.exists() else "not a folder", file=path)
+    if (path / "sweep.csv").is_file():
+        rows, keys = read_sweep_csv(path / "sweep.csv")
+        return [plot_sweep(rows, keys, path)]
+    if (path / "summary.json").is_file():
+        from .results import Result
+
+        return plot_run(Result.read(path), path)
+    raise UserError("neither a run folder (summary.json) nor a sweep folder (sweep.csv)", file=path)

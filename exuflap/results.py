@@ -1,0 +1,323 @@
+"""Result of one case: in-memory columns, ``timeseries.csv`` / ``summary.json`` (interface.md).
+
+A run folder holds ``timeseries.csv`` (one row per output step, every ``output.every``-th
+simulation step, floats written with ``repr`` so a rerun is bit-identical and the file reads
+back to the same doubles), ``summary.json`` (versions, the fully resolved config, the
+aerodynamic options of mst-spec section 0, mean/min/max over the evaluated cycles, timing) and
+the PNG plots. :meth:`Result.write` is atomic: everything goes into a temporary sibling folder
+that is renamed into place only when complete, so a crash never leaves half a run behind and
+an existing folder is replaced only by a complete one.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+import platform
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from .config import RunConfig, from_dict, to_dict
+from .errors import UserError
+
+TIMESERIES = "timeseries.csv"
+SUMMARY = "summary.json"
+
+
+# --------------------------------------------------------------------------------------------
+# Identity of a case
+
+
+def canonical_json(d) -> str:
+    """Canonical JSON (sorted keys, no whitespace, repr floats): the same config -> same text."""
+    return json.dumps(d, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def config_hash(cfg: RunConfig, n: int = 12) -> str:
+    """Short sha256 of the resolved config's canonical JSON; names sweep case folders."""
+    return hashlib.sha256(canonical_json(to_dict(cfg)).encode()).hexdigest()[:n]
+
+
+def versions() -> dict:
+    """Versions that produced a result (read from package metadata: no heavy imports)."""
+    out = {"python": platform.python_version(), "numpy": np.__version__}
+    for pkg in ("exudyn", "scipy"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:  # pragma: no cover - exudyn is a dependency
+            out[pkg] = None
+    return out
+
+
+def _exuflap_version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+# --------------------------------------------------------------------------------------------
+# Statistics over the evaluated cycles
+
+
+def cycle_stats(time_s, values, period_s, evaluate_cycles):
+    """Mean, min and max of ``values`` over the last ``evaluate_cycles`` full cycles.
+
+    The window is ``[t_end - evaluate_cycles * period_s, t_end]`` (clipped to the data). The
+    mean is the time average (trapezoidal rule, the value at the window start interpolated
+    linearly): for uniform steps covering whole periods this equals the rectangle rule over
+    one period, which is exact for every harmonic below the Nyquist frequency, so the mean of a
+    periodic signal does not depend on where the window starts. Min and max are taken over the
+    samples inside the window. Returns ``(mean, min, max)`` as floats (NaN when no samples).
+    """
+    t = np.asarray(time_s, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.size == 0:
+        return math.nan, math.nan, math.nan
+    if t.size == 1:
+        x = float(v[0])
+        return x, x, x
+    t_end = t[-1]
+    t0 = max(t_end - evaluate_cycles * period_s, t[0])
+    # Tolerance on the window start: a sample that is there up to rounding belongs to it.
+    tol = 1e-9 * max(period_s, abs(t_end))
+    inside = t >= t0 - tol
+    ti, vi = t[inside], v[inside]
+    if ti[0] > t0 + tol:  # window starts between two samples: add the interpolated value there
+        j = np.searchsorted(t, t0)
+        v0 = v[j - 1] + (v[j] - v[j - 1]) * (t0 - t[j - 1]) / (t[j] - t[j - 1])
+        ti, vi = np.concatenate(([t0], ti)), np.concatenate(([v0], vi))
+    vmin, vmax = float(np.min(v[inside])), float(np.max(v[inside]))
+    if ti.size == 1 or ti[-1] <= ti[0]:
+        return float(vi[0]), vmin, vmax
+    mean = float(np.sum(0.5 * (vi[1:] + vi[:-1]) * np.diff(ti)) / (ti[-1] - ti[0]))
+    return mean, vmin, vmax
+
+
+def _numeric(a) -> bool:
+    a = np.asarray(a)
+    return a.ndim == 1 and (np.issubdtype(a.dtype, np.number) or a.dtype == bool)
+
+
+# --------------------------------------------------------------------------------------------
+# CSV with exact floats
+
+
+def _fmt(x) -> str:
+    # repr of a Python float is the shortest string that reads back to the same double, and
+    # the same on every platform: reruns give byte-identical files.
+    if isinstance(x, (bool, np.bool_)):
+        return "1" if x else "0"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        return repr(float(x))
+    return str(x)
+
+
+def write_csv(path, columns: dict):
+    names = list(columns)
+    arrays = [np.asarray(columns[n]) for n in names]
+    n = {a.shape[0] for a in arrays}
+    if len(n) > 1:
+        raise ValueError(f"columns of unequal length: {dict(zip(names, (a.shape[0] for a in arrays)))}")
+    lists = [a.tolist() for a in arrays]  # Python scalars: fast repr
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(names) + "\n")
+        for row in zip(*lists):
+            fh.write(",".join(map(_fmt, row)) + "\n")
+
+
+def read_csv(path) -> dict:
+    """``timeseries.csv`` -> dict of float arrays (strings kept where a column is not numeric)."""
+    path = Path(path)
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    if not rows:
+        raise UserError("empty CSV file", file=path)
+    names, body = rows[0], rows[1:]
+    out = {}
+    for j, name in enumerate(names):
+        col = [r[j] if j < len(r) else "" for r in body]
+        try:
+            out[name] = np.array([float(x) for x in col], dtype=float)
+        except ValueError:
+            out[name] = np.array(col, dtype=object)
+    return out
+
+
+def _json_clean(x):
+    """JSON has no NaN/inf: write them as null."""
+    if isinstance(x, dict):
+        return {k: _json_clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        x = float(x)
+        return x if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def write_json(path, d):
+    with open(path, "w") as fh:
+        json.dump(_json_clean(d), fh, indent=1, allow_nan=False)
+        fh.write("\n")
+
+
+# --------------------------------------------------------------------------------------------
+# Atomic folders
+
+
+def atomic_dir(out_dir, fill):
+    """Create ``out_dir`` atomically: ``fill(tmp_dir)`` writes into a temporary sibling folder,
+    which is then renamed to ``out_dir``. An existing ``out_dir`` is moved aside only after the
+    new folder is complete and removed after the swap; on any failure the temporary folder is
+    removed and ``out_dir`` is left as it was."""
+    out_dir = Path(out_dir).absolute()
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
+    try:
+        fill(tmp)
+        old = None
+        if out_dir.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=out_dir.parent))
+            os.rmdir(old)
+            os.rename(out_dir, old)
+        try:
+            os.rename(tmp, out_dir)
+        except BaseException:
+            if old is not None:
+                os.rename(old, out_dir)
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out_dir
+
+
+def atomic_file(path, write):
+    """``write(tmp_path)`` then rename over ``path`` (readers never see a half-written file)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# Result
+
+
+@dataclass
+class Result:
+    """One simulated case.
+
+    ``columns``: equal-length 1-D arrays keyed by interface.md names (``time_s`` first).
+    ``options``: the aerodynamic choices of mst-spec section 0. ``timing``: ``wall_s``,
+    ``simulated_s``, ``steps``. ``output_only``: True when ``columns`` already are the output
+    rows (every ``output.every``-th step, e.g. after :meth:`read`), so they are not thinned again.
+    """
+
+    config: RunConfig
+    columns: dict
+    options: dict = field(default_factory=dict)
+    timing: dict = field(default_factory=dict)
+    output_only: bool = False
+
+    def output_columns(self) -> dict:
+        """The rows written to ``timeseries.csv``: every ``config.output.every``-th step."""
+        every = 1 if self.output_only else self.config.output.every
+        return {k: np.asarray(v)[::every] for k, v in self.columns.items()}
+
+    def stats(self) -> dict:
+        """``{"mean": {...}, "min": {...}, "max": {...}}`` over the evaluated cycles, for every
+        numeric output column (computed from the written rows, so that the summary describes
+        exactly what ``timeseries.csv`` holds)."""
+        cols = self.output_columns()
+        if "time_s" not in cols:
+            raise ValueError("a Result needs a 'time_s' column")
+        t = cols["time_s"]
+        out = {"mean": {}, "min": {}, "max": {}}
+        for name, v in cols.items():
+            if not _numeric(v):
+                continue
+            m, lo, hi = cycle_stats(t, v, self.config.period_s, self.config.solver.evaluate_cycles)
+            out["mean"][name], out["min"][name], out["max"][name] = m, lo, hi
+        return out
+
+    def summary(self) -> dict:
+        """``summary.json`` as interface.md defines it (plus ``config_hash`` and ``versions``)."""
+        st = self.stats()
+        return {
+            "exuflap_version": _exuflap_version(),
+            "versions": versions(),
+            "config_hash": config_hash(self.config),
+            "config": to_dict(self.config),
+            "options": dict(self.options),
+            "evaluated": {"cycles": self.config.solver.evaluate_cycles, "period_s": self.config.period_s},
+            "mean": st["mean"],
+            "min": st["min"],
+            "max": st["max"],
+            "timing": {"wall_s": float(self.timing.get("wall_s", math.nan)),
+                       "simulated_s": float(self.timing.get("simulated_s", math.nan)),
+                       "steps": int(self.timing.get("steps", 0))},
+        }
+
+    def write(self, out_dir, plots=True) -> Path:
+        """Write the run folder atomically; returns its path."""
+        summary = self.summary()
+        cols = self.output_columns()
+
+        def fill(tmp: Path):
+            write_csv(tmp / TIMESERIES, cols)
+            write_json(tmp / SUMMARY, summary)
+            if plots:
+                from .plots import plot_run
+
+                plot_run(Result(self.config, cols, self.options, self.timing, output_only=True), tmp)
+
+        return atomic_dir(out_dir, fill)
+
+    @classmethod
+    def read(cls, out_dir) -> "Result":
+        """A run folder back into a Result (columns = the written rows)."""
+        out_dir = Path(out_dir)
+        s_path, t_path = out_dir / SUMMARY, out_dir / TIMESERIES
+        for p in (s_path, t_path):
+            if not p.is_file():
+                raise UserError(f"not a run folder: {p.name} is missing", file=out_dir)
+        summary = read_summary(s_path)
+        cfg = from_dict(RunConfig, summary["config"], source=s_path)
+        return cls(config=cfg, columns=read_csv(t_path), options=summary.get("options", {}),
+                   timing=summary.get("timing", {}), output_only=True)
+
+
+def read_summary(path) -> dict:
+    path = Path(path)
+    try:
+        with open(path) as fh:
+            d = json.load(fh)
+    except (OSError, json.JSONDecodeError) as exc:
+        raise UserError(f"cannot read summary: {exc}", file=path) from None
+    if not isinstance(d, dict) or "config" not in d:
+        raise UserError("not an exuflap summary.json (no 'config')", file=path)
+    return d
