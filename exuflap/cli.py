@@ -65,7 +65,19 @@ def run(config_or_path=None, out_dir=None, *, plots=None, overrides=None, **kw):
     return _run_cfg(cfg, out_dir, plots)
 
 
+def preflight(cfg: RunConfig):
+    """Checks that need more than the schema, made before anything runs or is written: the
+    crank-rocker must exist for the requested flapping (Grashof; engineer C's synthesis)."""
+    if cfg.motion.kind == "flap" and cfg.motion.drive == "crank-rocker":
+        try:
+            from .rig.crank_rocker import CrankRocker
+        except ImportError:  # pragma: no cover - the rig package is part of exuflap
+            return
+        CrankRocker.from_config(cfg)
+
+
 def _run_cfg(cfg, out_dir, plots):
+    preflight(cfg)
     out = Path(out_dir) if out_dir is not None else None
     existed = out is not None and out.exists()
     try:
@@ -94,11 +106,16 @@ def info(path=None, overrides=None, **kw) -> dict:
            "aspect_ratio": w.aspect_ratio, "mass_kg": None, "frequencies_hz": [],
            "link_lengths_m": None, "flap_harmonics_deg": None, "notes": []}
     try:
-        from .rig.wings import clamped_frequencies, wing_mass_kg
+        from .rig.wings import wing_mass_kg
     except ImportError as exc:
-        out["notes"].append(f"mass and frequencies unavailable: {exc}")
+        out["notes"].append(f"mass unavailable: {exc}")
     else:
         out["mass_kg"] = float(wing_mass_kg(cfg))
+    try:
+        from .rig.wings import clamped_frequencies
+    except ImportError as exc:
+        out["notes"].append(f"natural frequencies unavailable: {exc}")
+    else:
         model = cfg.structure.model if cfg.structure.model in ("ffrf", "beam") else "ffrf"
         freqs = clamped_frequencies(cfg, model, 6)
         out["frequencies_hz"] = sorted(({"mode": str(f["mode"]), "hz": float(f["hz"])} for f in freqs),
@@ -109,16 +126,11 @@ def info(path=None, overrides=None, **kw) -> dict:
     except ImportError as exc:
         out["notes"].append(f"mechanism unavailable: {exc}")
     else:
-        cr = CrankRocker.from_config(cfg)
-        out["link_lengths_m"] = {k: float(v) for k, v in dict(cr.link_lengths()).items()}
-        harm = None
-        for name in ("harmonics_deg", "waveform_harmonics", "harmonics"):
-            fn = getattr(cr, name, None)
-            if callable(fn):
-                harm = fn()
-                break
-        if harm is not None:
-            out["flap_harmonics_deg"] = _jsonable(harm)
+        cr = CrankRocker.from_config(cfg)  # UserError if no crank-rocker exists for these inputs
+        mech = _jsonable(cr.link_lengths())
+        out["mechanism"] = mech
+        out["link_lengths_m"] = {k: v for k, v in mech.items() if k.endswith("_m") and isinstance(v, float)}
+        out["flap_harmonics_deg"] = _jsonable(cr.harmonics())
     return out
 
 
@@ -139,7 +151,7 @@ def _jsonable(x):
 
 
 _EPILOGS = {
-    "run": "example:\n  exuflap run runs/paper-rect.toml --set motion.pitch_deg=10 --set aero.model=mst --out out/p10\n"
+    "run": "example:\n  exuflap run runs/case.toml --set motion.pitch_deg=10 --set aero.model=mst --out out/p10\n"
            "  exuflap run            # the built-in default case, into out/default",
     "sweep": "example:\n  exuflap sweep runs/example-sweep.toml --jobs 2\n"
              "  exuflap sweep runs/example-sweep.toml --scheduler tcp://127.0.0.1:8786",
@@ -247,7 +259,7 @@ def _cmd_info(a):
     print(f"  half span        {d['half_span_m']:.4g} m    chord {d['chord_m']:.4g} m")
     print(f"  area (2 wings)   {d['area_m2']:.5g} m^2")
     print(f"  aspect ratio     {d['aspect_ratio']:.4g}")
-    print(f"  mass             {d['mass_kg']:.4g} kg" if d["mass_kg"] is not None else "  mass             n/a")
+    print(f"  mass (one wing)  {d['mass_kg']:.4g} kg" if d["mass_kg"] is not None else "  mass             n/a")
     if d["frequencies_hz"]:
         print(f"  clamped-wing natural frequencies ({d.get('frequencies_model', '')}):")
         for f in d["frequencies_hz"]:
@@ -256,8 +268,11 @@ def _cmd_info(a):
         print("  crank-rocker link lengths:")
         for k, v in d["link_lengths_m"].items():
             print(f"    {k:<14} {v * 1000:10.3f} mm")
-    if d["flap_harmonics_deg"] is not None:
-        print(f"  flapping waveform harmonics [deg]: {d['flap_harmonics_deg']}")
+    h = d["flap_harmonics_deg"]
+    if h:
+        amps = ", ".join(f"{x:.3f}" for x in h.get("amplitude_deg", []))
+        print(f"  flap waveform    mean {h.get('mean_deg', float('nan')):.3f} deg, harmonic amplitudes [{amps}] deg, "
+              f"range {h.get('min_deg', float('nan')):.2f} .. {h.get('max_deg', float('nan')):.2f} deg")
     for n in d["notes"]:
         print(f"  note: {n}")
     return 0
