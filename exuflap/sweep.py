@@ -33,6 +33,7 @@ from .results import SUMMARY, atomic_file, config_hash, read_summary
 
 MODES = ("grid", "zip")
 DEFAULT_RUNNER = "exuflap.simulate:run"
+DASK_CONNECT_TIMEOUT = "15s"
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
 
@@ -258,6 +259,7 @@ def run_sweep(base, mode, flat, cases, out_dir, *, jobs=1, scheduler=None, plots
         else:
             seen[rec["case"]] = [rec]
             unique.append((rec, d, cdir))
+    client = _dask_client(scheduler) if scheduler and unique else None  # fail early, before writing
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "sweep.csv"
     n_failed = 0
@@ -274,8 +276,8 @@ def run_sweep(base, mode, flat, cases, out_dir, *, jobs=1, scheduler=None, plots
         write_sweep_csv(csv_path, keys, records)  # kept current as cases finish
 
     try:
-        if scheduler:
-            _run_dask(unique, scheduler, plots, runner, done)
+        if client is not None:
+            _run_dask(client, unique, plots, runner, done)
         elif jobs == 1 or len(unique) <= 1:
             for rec, d, cdir in unique:
                 done(rec, run_case(d, cdir, plots, runner))
@@ -298,16 +300,21 @@ def run_sweep(base, mode, flat, cases, out_dir, *, jobs=1, scheduler=None, plots
     return {"out_dir": out_dir, "csv": csv_path, "records": records, "failed": n_failed}
 
 
-def _run_dask(unique, scheduler, plots, runner, done):
+def _dask_client(scheduler):
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise UserError("--scheduler needs Dask distributed: pip install 'exuflap[dask]'",
                         key="--scheduler") from None
     try:
-        client = Client(scheduler, timeout="15s")
+        return Client(scheduler, timeout=DASK_CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
         raise UserError(f"cannot connect to the Dask scheduler {scheduler!r}: {exc}", key="--scheduler") from None
+
+
+def _run_dask(client, unique, plots, runner, done):
+    from distributed import as_completed
+
     try:
         futs = {}
         for rec, d, cdir in unique:
