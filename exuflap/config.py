@@ -67,7 +67,7 @@ class Plate:
     """Uniform isotropic plate of the wing skin."""
 
     thickness_m: float = _f(0.006, gt=0.0)
-    youngs_modulus_pa: float = _f(3.0e9, gt=0.0)
+    youngs_modulus_pa: float = _f(2.8e9, gt=0.0, doc="equivalent isotropic modulus (wings/rect-ar558.toml explains the choice)")
     poisson_ratio: float = _f(0.3, ge=0.0, lt=0.5)
     density_kg_m3: float = _f(160.0, gt=0.0)
 

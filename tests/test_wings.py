@@ -182,3 +182,14 @@ def test_bad_model_is_user_error():
     g = mbs.AddObject(ii.ObjectGround())
     with pytest.raises(UserError, match="structure.model.*allowed values"):
         add_wing(mbs, CFG, 1, g, np.eye(4), [0.1], model="shell")
+
+
+def test_default_wing_file_equals_builtin_default():
+    """wings/rect-ar558.toml and RunConfig().wing are the same wing (apart from `file`)."""
+    import dataclasses
+    from pathlib import Path
+
+    from exuflap.config import load_wing
+
+    w = load_wing(Path(__file__).resolve().parents[1] / "wings" / "rect-ar558.toml")
+    assert dataclasses.replace(w, file=None) == RunConfig().wing
