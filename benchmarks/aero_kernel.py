@@ -1,0 +1,74 @@
+"""Benchmark: strip evaluations per second of ``exuflap.aero.strips.evaluate``.
+
+One JSON object per line: {"benchmark": "aero_kernel", "strips": N, "value": ..., "unit": "strips/s",
+...}. Random but physically plausible plunging/pitching strips (a mix of all three regimes),
+MST-Stall, fixed-k and filter lag; best of several repeats (the machine is shared and noisy).
+Run: python3 benchmarks/aero_kernel.py [--repeat R] [--model mst|mst-stall]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+import numpy as np  # noqa: E402
+
+from exuflap.aero.kinematics import StripKinematics  # noqa: E402
+from exuflap.aero.lag import FilterState  # noqa: E402
+from exuflap.aero.params import AeroOptions, AeroParams  # noqa: E402
+from exuflap.aero.strips import evaluate  # noqa: E402
+
+
+def make_case(n, seed=1):
+    rng = np.random.default_rng(seed)
+    U = 6.0
+    theta = rng.uniform(-0.5, 0.5, n)
+    hd = rng.uniform(-8.0, 8.0, n)
+    kin = StripKinematics(
+        V_x=U * np.cos(theta) + 0.1 * hd, v_n_le=U * np.sin(theta) + hd,
+        v_n_le_dot=rng.uniform(-200, 200, n), theta_dot=rng.uniform(-5, 5, n),
+        theta_ddot=rng.uniform(-500, 500, n))
+    chord = np.full(n, 0.1935)
+    width = np.full(n, 0.54 / n)
+    return kin, chord, width, U
+
+
+def bench(n, model, lag, repeat):
+    kin, chord, width, U = make_case(n)
+    params = AeroParams()
+    options = AeroOptions(model=model, lag=lag)
+    state = None
+    if lag == "filter":
+        a = np.zeros(n)
+        state = FilterState(a, a, 1e-3)
+    # calls per timing sample: enough work for ~20 ms
+    calls = max(1, int(2.0e5 // n))
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            evaluate(kin, chord, width, U, 1.225, 1.81e-5, 5.58, 4.0, 0.35, params, options, lag_state=state)
+        best = min(best, (time.perf_counter() - t0) / calls)
+    return n / best, best
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--model", default="mst-stall", choices=("mst", "mst-stall"))
+    args = ap.parse_args(argv)
+    for lag in ("fixed-k", "filter"):
+        for n in (20, 200, 20000):
+            rate, per_call = bench(n, args.model, lag, args.repeat)
+            print(json.dumps({"benchmark": "aero_kernel", "strips": n, "value": round(rate, 1),
+                              "unit": "strips/s", "model": args.model, "lag": lag,
+                              "seconds_per_call": per_call}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
