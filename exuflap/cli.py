@@ -62,22 +62,32 @@ def run(config_or_path=None, out_dir=None, *, plots=None, overrides=None, **kw):
         cfg = config_or_path.with_overrides(ov) if ov else config_or_path
     else:
         cfg = load_run(config_or_path, ov)
+        return _run_cfg(cfg, out_dir, plots, config_or_path)
     return _run_cfg(cfg, out_dir, plots)
 
 
-def preflight(cfg: RunConfig):
+def preflight(cfg: RunConfig, source=None):
     """Checks that need more than the schema, made before anything runs or is written: the
-    crank-rocker must exist for the requested flapping (Grashof; engineer C's synthesis)."""
+    crank-rocker must exist for the requested flapping (Grashof; engineer C's synthesis).
+    A message without a file gets ``source`` (the run file) so it names the file too."""
     if cfg.motion.kind == "flap" and cfg.motion.drive == "crank-rocker":
         try:
             from .rig.crank_rocker import CrankRocker
         except ImportError:  # pragma: no cover - the rig package is part of exuflap
             return
-        CrankRocker.from_config(cfg)
+        try:
+            CrankRocker.from_config(cfg)
+        except UserError as exc:
+            if exc.file is not None or source is None:
+                raise
+            text = str(exc)
+            head = f"key '{exc.key}': " if exc.key else ""
+            raise UserError(text[len(head):] if text.startswith(head) else text, file=source,
+                            key=exc.key) from None
 
 
-def _run_cfg(cfg, out_dir, plots):
-    preflight(cfg)
+def _run_cfg(cfg, out_dir, plots, source=None):
+    preflight(cfg, source)
     out = Path(out_dir) if out_dir is not None else None
     existed = out is not None and out.exists()
     try:
@@ -219,7 +229,7 @@ def _cmd_run(a):
     cfg = load_run(a.run_file, parse_set_options(a.sets))
     out = Path(a.out) if a.out else _default_out(a.run_file)
     plots = False if a.no_plots else cfg.output.plots
-    res = _run_cfg(cfg, out, plots)
+    res = _run_cfg(cfg, out, plots, a.run_file or ("--set" if a.sets else None))
     m = res.summary()["mean"] if res is not None else {}
     shown = [k for k in ("lift_N", "thrust_N", "CL", "CT", "loadcell_vertical_N", "loadcell_horizontal_N") if k in m]
     print(f"wrote {out}")

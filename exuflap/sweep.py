@@ -116,7 +116,11 @@ def _cases(base, mode, flat, source, base_dir):
     cases = []
     for i, ov in enumerate(case_overrides(mode, flat)):
         label = "sweep case " + ", ".join(f"{k}={v!r}" for k, v in ov.items())
-        cases.append((ov, build_case(base, ov, source, base_dir, label)))
+        cfg = build_case(base, ov, source, base_dir, label)
+        from .cli import preflight
+
+        preflight(cfg, f"{source} ({label})" if source else label)
+        cases.append((ov, cfg))
     return cases
 
 
