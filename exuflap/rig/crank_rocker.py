@@ -128,7 +128,7 @@ class CrankRocker:
         mech = cls(rocker_m=float(b), ground_m=float(d), crank_m=float(r), coupler_m=float(l), pivot=(float(o[0]), float(o[1])),
                    beta_min=float(beta_min), beta_max=float(beta_max), phi_lower=phi_lower, branch=1,
                    theta_0=float(theta_0), theta_1=float(theta_1), synthesis=synthesis)
-        mech._check_grashof()
+        mech.check_grashof()
         # Assembly mode: the branch whose pin at the lower dead centre (psi = -pi/2) is P1.
         at_p1 = [float(mech._beta_branch(np.array(-0.5 * np.pi), sgn)) for sgn in (1, -1)]
         branch = 1 if abs(_wrap(at_p1[0] - beta_min)) <= abs(_wrap(at_p1[1] - beta_min)) else -1
@@ -159,7 +159,7 @@ class CrankRocker:
             "-90 .. +90 deg; use rig.synthesis = 'extremes' or a smaller motion.flap_amplitude_deg",
             key="rig.synthesis")
 
-    def _check_grashof(self):
+    def check_grashof(self):
         """Crank-rocker condition: the crank is the shortest link and s + l < p + q (Grashof)."""
         links = {"crank": self.crank_m, "coupler": self.coupler_m, "rocker (rig.rocker_length_m)": self.rocker_m,
                  "ground (rig.ground_length_m)": self.ground_m}
