@@ -1,0 +1,169 @@
+"""Exudyn time integration of the rig: ``simulate_rig(cfg, coupling) -> dict of columns``.
+
+Builds a fresh ``SystemContainer``/``MainSystem``, the rig (:func:`exuflap.rig.stand.build_rig`),
+lets the coupling adapter attach its user functions, integrates with Exudyn's implicit solver
+(generalized-alpha with ``solver.spectral_radius``, or Newmark for ``solver.integrator =
+'newmark'``; modified or full Newton; ``solver.relative_tolerance``; EigenSparse; one thread) at
+the fixed step ``solver.step_s`` up to ``solver.cycles / motion.frequency_hz``, and records one row
+per step (row 0 = the initial state at t = 0, including the initial accelerations) in a
+post-step user function into preallocated arrays.
+
+Columns (interface.md names): ``time_s, flap_angle_deg, crank_angle_deg, loadcell_vertical_N`` (+z),
+``loadcell_horizontal_N`` (-x, thrust direction), ``loadcell_lateral_N`` (+y),
+``inertial_vertical_N, inertial_horizontal_N`` (``-sum m a_cm`` of every moving body from its own
+state -- not load cell minus aero --, projected like the load cell), ``motor_torque_Nm,
+tip_deflection_m, tip_twist_deg`` (right wing), ``lift_N, thrust_N`` (0 unless the coupling
+fills them) and whatever ``coupling.record(mbs, t)`` returns.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SimulationError
+from .stand import build_rig
+
+BASE_COLUMNS = ("time_s", "flap_angle_deg", "crank_angle_deg", "loadcell_vertical_N", "loadcell_horizontal_N",
+                "loadcell_lateral_N", "inertial_vertical_N", "inertial_horizontal_N", "motor_torque_Nm",
+                "tip_deflection_m", "tip_twist_deg", "lift_N", "thrust_N")
+
+
+def strip_stations(cfg, coupling=None) -> np.ndarray:
+    """Mid-strip stations from the wing root (0..half_span): the coupling's, or aero.strips equal strips."""
+    if coupling is not None and hasattr(coupling, "strip_stations"):
+        return np.asarray(coupling.strip_stations(), float)
+    n = cfg.aero.strips
+    return (np.arange(n) + 0.5) * (cfg.wing.half_span_m / n)
+
+
+def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
+    """Exudyn SimulationSettings from ``cfg.solver`` (Exudyn 1.13 names, exudyn-notes 4)."""
+    import exudyn as exu
+
+    s = cfg.solver
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.numberOfSteps = n_steps
+    ti.endTime = end_time
+    ti.verboseMode = 0
+    ti.generalizedAlpha.spectralRadius = s.spectral_radius
+    ti.generalizedAlpha.useNewmark = s.integrator == "newmark"   # Newmark beta = 1/4, gamma = 1/2
+    ti.generalizedAlpha.computeInitialAccelerations = True
+    ti.newton.useModifiedNewton = s.newton == "modified"
+    ti.newton.relativeTolerance = s.relative_tolerance
+    ti.newton.absoluteTolerance = s.relative_tolerance * 1e-2
+    ti.adaptiveStep = False
+    if coupling is not None and s.coupling == "iterative":
+        ti.discontinuous.iterationTolerance = s.iteration_tolerance
+        ti.discontinuous.maxIterations = s.max_iterations
+    ss.solution.file.write = False
+    ss.solution.sensors.writePeriod = end_time / n_steps
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.parallel.numberOfThreads = 1
+    ss.show.statistics = False
+    ss.show.computationTime = False
+    return ss
+
+
+class _Recorder:
+    """Preallocated per-step rows; cheap: a handful of Exudyn output reads per step."""
+
+    def __init__(self, rig, n_rows, coupling):
+        self.rig = rig
+        self.n = 0
+        self.base = {k: np.zeros(n_rows) for k in BASE_COLUMNS}
+        self.extra = {}
+        self.n_rows = n_rows
+        self.coupling = coupling
+        self.wing = rig.wings[0]
+
+    def __call__(self, mbs, t):
+        i = self.n
+        if i >= self.n_rows:
+            return True
+        rig, b = self.rig, self.base
+        lc = rig.loadcell(mbs)
+        inert = -rig.momentum_rate(mbs)
+        b["time_s"][i] = t
+        b["flap_angle_deg"][i] = math.degrees(rig.flap_angle_rad(mbs))
+        b["crank_angle_deg"][i] = math.degrees(rig.crank_angle_rad(mbs, t))
+        b["loadcell_vertical_N"][i] = lc[2]
+        b["loadcell_horizontal_N"][i] = -lc[0]
+        b["loadcell_lateral_N"][i] = lc[1]
+        b["inertial_vertical_N"][i] = inert[2]
+        b["inertial_horizontal_N"][i] = -inert[0]
+        b["motor_torque_Nm"][i] = rig.motor_torque_Nm(mbs)
+        b["tip_deflection_m"][i] = self.wing.tip_deflection_m(mbs)
+        b["tip_twist_deg"][i] = self.wing.tip_twist_deg(mbs)
+        if self.coupling is not None:
+            for k, v in self.coupling.record(mbs, t).items():
+                col = b.get(k)
+                if col is None:
+                    col = self.extra.get(k)
+                    if col is None:
+                        col = self.extra[k] = np.zeros(self.n_rows)
+                col[i] = v
+        self.n = i + 1
+        return True
+
+    def columns(self):
+        out = {k: v[:self.n].copy() for k, v in self.base.items()}
+        out.update({k: v[:self.n].copy() for k, v in self.extra.items()})
+        return out
+
+
+def simulate_rig(cfg, coupling=None, *, add_wing=None, return_system=False):
+    """Integrate the rig for ``cfg`` and return ``dict[str, np.ndarray]`` (one row per step).
+
+    ``coupling``: optional adapter with ``attach(mbs, rig, cfg)`` (called after the rig is built
+    and assembled, before solving; it may register hooks with ``rig.add_pre_step`` /
+    ``add_pre_newton`` / ``add_post_newton``) and ``record(mbs, t) -> dict`` (called after each
+    accepted step). ``add_wing``: wing factory (default :func:`exuflap.rig.wings.add_wing`).
+    ``return_system=True`` returns ``(columns, (SC, mbs, rig))`` for diagnostics and tests.
+
+    Raises :class:`~exuflap.errors.SimulationError` when Exudyn's solver fails.
+    """
+    import exudyn as exu
+
+    h = cfg.solver.step_s
+    end = cfg.end_time_s
+    n_steps = max(1, int(math.ceil(end / h - 1e-9)))
+    end = n_steps * h                      # fixed step: end on a step boundary
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    rig = build_rig(mbs, cfg, strip_stations(cfg, coupling), add_wing=add_wing)
+    mbs.Assemble()
+    if coupling is not None:
+        coupling.attach(mbs, rig, cfg)
+    rec = _Recorder(rig, n_steps + 1, coupling)
+
+    # Exudyn 1.13.6 calls the post-step function once after the solver's initialization (t = 0,
+    # initial accelerations and reactions computed) and then after every accepted step, so the
+    # recorder sees row 0 = the initial state. (A pre-step function gets t = the END time of the
+    # step it precedes, with the state still at the start of the step.)
+    rig.add_post_step(rec)
+    rig.install_user_functions(mbs)
+    ss = simulation_settings(cfg, n_steps, end, coupling)
+    try:
+        ok = mbs.SolveDynamic(ss)
+    except Exception as exc:  # exudyn raises RuntimeError / SolverError kinds
+        t_fail = float(rec.base["time_s"][rec.n - 1]) if rec.n else 0.0
+        raise SimulationError(f"Exudyn dynamic solver failed: {exc}", time_s=t_fail,
+                              cause=_likely_cause(cfg)) from exc
+    if ok is False or rec.n < n_steps + 1:
+        t_fail = float(rec.base["time_s"][rec.n - 1]) if rec.n else 0.0
+        raise SimulationError("Exudyn dynamic solver did not reach the end time", time_s=t_fail,
+                              cause=_likely_cause(cfg))
+    cols = rec.columns()
+    if return_system:
+        return cols, (SC, mbs, rig)
+    return cols
+
+
+def _likely_cause(cfg):
+    return ("Newton iterations did not converge -- a too large solver.step_s "
+            f"({cfg.solver.step_s:g} s) for the wing's stiffness, a wing resonance near a flapping harmonic, "
+            "or diverging aerodynamic loads; try a smaller solver.step_s, solver.newton = 'full' or a "
+            "larger solver.relative_tolerance")
