@@ -293,7 +293,12 @@ def _cmd_identify(a):
         from .aero.identify import identify_file
     except ImportError as exc:
         raise UserError(f"identify is not available in this build: {exc}") from None
-    d = identify_file(a.static_csv, a.wing, write_to=a.write)
+    try:
+        d = identify_file(a.static_csv, a.wing, write_to=a.write)
+    except ValueError as exc:  # StaticDataError: bad static CSV or wing file, names file and key
+        if not hasattr(exc, "file"):
+            raise
+        raise UserError(getattr(exc, "message", str(exc)), file=exc.file, key=getattr(exc, "key", None)) from None
     print(json.dumps(_jsonable(d), indent=1))
     return 0
 
