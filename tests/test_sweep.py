@@ -206,3 +206,17 @@ def test_unreachable_scheduler_is_a_user_error(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--scheduler" in err and str(port) in err
     assert not (tmp_path / "o").exists()  # nothing written
+
+
+def test_api_tuple_form_and_quiet_progress_off_a_tty(tmp_path, capsys):
+    import exuflap
+
+    base = exuflap.load_run(None, {"structure.model": "none", "motion.drive": "sinusoid", "aero.strips": 4,
+                                   "solver.cycles": 1.0, "solver.step_s": 5e-3, "output.plots": False})
+    res = exuflap.sweep((base, {"mode": "zip", "motion": {"pitch_deg": [0.0, 20.0]}, "flow.speed_m_s": [6.0, 8.0]}),
+                        tmp_path / "t", quiet=False)
+    assert [r["status"] for r in res["records"]] == ["ok", "ok"]
+    cfgs = [exuflap.results.Result.read(tmp_path / "t" / r["case"]).config for r in res["records"]]
+    assert [(c.motion.pitch_deg, c.flow.speed_m_s) for c in cfgs] == [(0.0, 6.0), (20.0, 8.0)]
+    # the progress bar is for terminals only: stderr is not a TTY under pytest
+    assert capsys.readouterr().err == ""
