@@ -10,21 +10,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from .aero_config import options_record
 from .config import RunConfig
-
-
-def aero_options_record(cfg: RunConfig) -> dict:
-    """The aerodynamic choices of mst-spec section 0 that produced a result."""
-    from .aero_config import aero_inputs_from_config
-
-    params, options = aero_inputs_from_config(cfg)
-    rec = options.as_dict()
-    rec["aero_model"] = cfg.aero.model
-    rec["structure_model"] = cfg.structure.model
-    rec["coupling"] = cfg.solver.coupling if cfg.structure.model != "none" else "prescribed"
-    rec["alpha_dynamic_max_deg"] = float(params.alpha_dynamic_max * 180.0 / 3.141592653589793)
-    rec["alpha_dynamic_min_deg"] = float(params.alpha_dynamic_min * 180.0 / 3.141592653589793)
-    return rec
 
 
 def simulate_columns(cfg: RunConfig) -> dict:
@@ -54,7 +41,7 @@ def run(cfg: RunConfig, out_dir=None, *, plots=None):
     result = Result(
         config=cfg,
         columns=columns,
-        options=aero_options_record(cfg),
+        options=options_record(cfg),
         timing={"wall_s": wall, "simulated_s": float(columns["time_s"][-1]) if steps else 0.0,
                 "steps": steps},
     )

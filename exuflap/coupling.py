@@ -1,0 +1,154 @@
+"""The one adapter between the Exudyn rig and the strip aerodynamics kernel.
+
+Per evaluation: every wing's current section states (leading-edge point velocity and
+acceleration, deformed section axes, pitch rate and acceleration) -> strip kinematics
+(mst-spec 2.1) -> one vectorized kernel call over all strips of both wings -> normal and
+chordwise forces and the LE moment -> two point forces per strip (LE, TE) applied on the wing.
+
+``solver.coupling`` (interface.md):
+- ``implicit``: loads evaluated at every Newton residual of the generalized-alpha / Newmark step
+  (``PreNewtonResidual``), so the step converges with the loads. Load Jacobians are not computed
+  by Exudyn; the Newton iteration still converges because the aerodynamic stiffness and damping
+  are small against the structure's.
+- ``explicit``: once per step from the state at the start of the step (a lag of one step).
+- ``iterative``: the paper's scheme (Sec. 3.1): loads held fixed during a Newton solve, then
+  recomputed from the converged state, and the step repeated (Exudyn's discontinuous iterations)
+  until the change of the total elastic deformation is below ``solver.iteration_tolerance``.
+
+The filter-lag states (mst-spec 5) advance with accepted steps only: trial evaluations inside a
+step use the state of the last accepted step.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .aero import kinematics, strips
+from .aero.geometry import strip_layout
+from .aero.lag import FilterState
+from .aero_config import aero_inputs_from_config, theta_bar_from_config
+
+
+class StripCoupling:
+    """Strip loads on the rig's wings; created by :func:`exuflap.simulate.simulate_columns`."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.params, self.options = aero_inputs_from_config(cfg)
+        w = cfg.wing
+        self.strip_y, self.width, self.chord1 = strip_layout(
+            w.half_span_m, w.root_offset_m, w.chord_m, cfg.aero.strips)
+        self.air_velocity = np.array([cfg.flow.speed_m_s, 0.0, 0.0])
+        self.theta_bar = theta_bar_from_config(cfg)
+        self.wings = []
+        self._last = None
+        self._lag = None        # FilterState (y, alpha_tot) of the last accepted step
+        self._t_accepted = 0.0
+        self._el_prev = None
+        self._el_ref = None
+
+    # -- set-up ---------------------------------------------------------------------------
+    def strip_stations(self):
+        """Span stations (from the wing root frame) at which the wing model reads and loads."""
+        return self.strip_y - self.cfg.wing.root_offset_m
+
+    def attach(self, mbs, rig, cfg=None):
+        self.wings = list(rig.wings)
+        nw = len(self.wings)
+        self.chord = np.tile(self.chord1, nw)
+        self.widths = np.tile(self.width, nw)
+        self.slices = [slice(i * len(self.width), (i + 1) * len(self.width)) for i in range(nw)]
+        # Half rig: one wing stands for two (mirror symmetry) in lift and thrust.
+        self.mirror_factor = 2.0 if nw == 1 else 1.0
+        mode = self.cfg.solver.coupling
+        if mode == "implicit":
+            rig.add_pre_newton(self._pre_newton_implicit)
+        elif mode == "explicit":
+            rig.add_pre_step(self._pre_step)
+        else:
+            rig.add_pre_step(self._pre_step)
+            rig.add_post_newton(self._post_newton_iterative)
+        # Loads at t = 0: steady start of the filter (y = alpha_tot) and the solver's first guess.
+        self._lag = None
+        self._el_ref = self._section_points_in_root(mbs)
+        self.evaluate(mbs, 0.0)
+        self.commit(0.0)
+
+    # -- kernel evaluation ----------------------------------------------------------------
+    def _states(self, mbs):
+        return [w.section_state(mbs) for w in self.wings]
+
+    def evaluate(self, mbs, t):
+        """Evaluate all strips from the current (trial) state and apply the loads."""
+        sts = self._states(mbs)
+        cat = lambda name: np.concatenate([getattr(s, name) for s in sts])  # noqa: E731
+        e_c, e_n = cat("e_c"), cat("e_n")
+        kin = kinematics.section_kinematics(
+            self.air_velocity, cat("v_le"), cat("a_le"), e_c, e_n, cat("theta_dot"), cat("theta_ddot"))
+        lag_state = None
+        if self.options.lag == "filter" and self._lag is not None:
+            lag_state = FilterState(self._lag.y, self._lag.alpha, t - self._t_accepted)
+        loads = strips.evaluate(
+            kin, self.chord, self.widths, self.cfg.flow.speed_m_s, self.cfg.flow.density_kg_m3,
+            self.cfg.flow.viscosity_pa_s, self.cfg.wing.aspect_ratio, self.cfg.motion.frequency_hz,
+            self.theta_bar, self.params, self.options, lag_state=lag_state)
+        f_le, f_te = strips.loads_to_point_forces(loads, self.chord, e_c, e_n)
+        for w, s in zip(self.wings, self.slices):
+            w.apply_strip_loads(mbs, f_le[s], f_te[s])
+        total = (f_le + f_te).sum(axis=0) * self.mirror_factor
+        self._last = (loads, total, t)
+        return loads
+
+    # -- user functions -------------------------------------------------------------------
+    def _pre_newton_implicit(self, mbs, t, newton_it, discontinuous_it):
+        self.evaluate(mbs, t)
+
+    def _pre_step(self, mbs, t):
+        # Exudyn passes the start time of the step; the state is the last accepted one.
+        self.evaluate(mbs, t)
+        self._el_prev = None
+        return True
+
+    def _post_newton_iterative(self, mbs, t):
+        self.evaluate(mbs, t)
+        el = self._section_points_in_root(mbs) - self._el_ref
+        prev, self._el_prev = self._el_prev, el
+        if prev is None:
+            return [1.0e10, -1.0]   # always one re-solve with the loads of the converged state
+        # Relative change of the total elastic deformation (paper Sec. 3.1); the floor keeps a
+        # rigid wing (no deformation) from dividing by zero.
+        scale = max(np.linalg.norm(el), 1e-9 * self.cfg.wing.half_span_m)
+        return [float(np.linalg.norm(el - prev) / scale), -1.0]
+
+    def _section_points_in_root(self, mbs):
+        """LE and TE points of every strip in its wing's root frame: rigid motion removed."""
+        out = []
+        for w in self.wings:
+            st = w.section_state(mbs)
+            p_r, R_r = w.root_frame(mbs)
+            out.append((np.concatenate([st.p_le, st.p_te]) - p_r) @ R_r)
+        return np.concatenate(out).ravel()
+
+    # -- per accepted step ----------------------------------------------------------------
+    def commit(self, t):
+        """Advance the filter states to the accepted step at time ``t``."""
+        loads, _, t_eval = self._last
+        if self.options.lag == "filter":
+            self._lag = FilterState(np.array(loads.lag_y), np.array(loads.alpha_tot), 0.0)
+        # Explicit coupling evaluates at the start of a step: the memory belongs to that time.
+        self._t_accepted = t_eval
+
+    def record(self, mbs, t) -> dict:
+        """Per-step values after an accepted step (called by the rig's recorder)."""
+        self.commit(t)
+        loads, total, _ = self._last
+        regime = np.asarray(loads.regime)
+        q_s = self.cfg.dynamic_pressure_pa * self.cfg.wing.area_m2
+        return {
+            "lift_N": float(total[2]),
+            "thrust_N": float(-total[0]),
+            "CL": float(total[2] / q_s),
+            "CT": float(-total[0] / q_s),
+            "attached_fraction": float(np.mean(regime == 0)),
+            "dynamic_stall_fraction": float(np.mean(regime == 1)),
+            "separated_fraction": float(np.mean(regime == 2)),
+        }
