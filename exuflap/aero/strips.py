@@ -196,8 +196,9 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
         d_cam = (-TWO_PI * a0) * alpha_eff * q_c    # Eq. 3
         stall_x = alpha_eff - 0.75 * ctd * inv_U    # Eq. 6 bracket
     else:
-        safe = np.where(hyp > 0.0, hyp, 1.0)
-        cos_g = np.where(hyp > 0.0, Vx / safe, 1.0)
+        # cos/sin of gamma without trig; hyp = 0 only when V_x = num = 0, where q_c = 0 anyway
+        safe = np.maximum(hyp, 1e-300)
+        cos_g = Vx / safe
         sin_g = num / safe
         n_c = cn_circ * cos_g * q_c                 # Eq. 14
         t_s = (params.eta_s * TWO_PI) * suction_angle * sin_g * q_c   # Eq. 15
@@ -222,31 +223,41 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
     # sep chordwise force = 0
 
     blend = options.blend_rad
-    w_att = _window(stall_x, params.alpha_stall_min, params.alpha_stall_max, blend)
-    regime = np.where(_window(stall_x, params.alpha_stall_min, params.alpha_stall_max, 0.0) > 0.5,
-                      ATTACHED, SEPARATED).astype(np.int8)
+    att = (stall_x >= params.alpha_stall_min) & (stall_x <= params.alpha_stall_max)
+    w_att = _window(stall_x, params.alpha_stall_min, params.alpha_stall_max, blend) if blend > 0.0 else att
+    regime = np.where(att, np.int8(ATTACHED), np.int8(SEPARATED))
     if options.model == "mst":
-        w_sep = 1.0 - w_att
-        normal = w_att * att_N + w_sep * sep_N
-        chordwise = w_att * att_F
-        moment = w_att * att_M + w_sep * sep_M
+        if blend > 0.0:
+            w_sep = 1.0 - w_att
+            normal = w_att * att_N + w_sep * sep_N
+            chordwise = w_att * att_F
+            moment = w_att * att_M + w_sep * sep_M
+        else:
+            normal = np.where(att, att_N, sep_N)
+            chordwise = np.where(att, att_F, 0.0)
+            moment = np.where(att, att_M, sep_M)
     else:
         # Eq. 18: dynamic band; suction turned to the chord normal with sgn(gamma), chordwise
         # keeps camber and friction (mst-spec 4.3); the turned suction acts with N_c at c/4.
         x_dyn = gamma - options.pitch_rate_factor * ctd * inv_U
-        w_band = _window(x_dyn, params.alpha_dynamic_min, params.alpha_dynamic_max, blend)
-        in_band = _window(x_dyn, params.alpha_dynamic_min, params.alpha_dynamic_max, 0.0) > 0.5
-        regime[(regime == SEPARATED) & in_band] = DYNAMIC_STALL
+        in_band = (x_dyn >= params.alpha_dynamic_min) & (x_dyn <= params.alpha_dynamic_max)
+        regime[~att & in_band] = DYNAMIC_STALL
         ts_n = np.copysign(np.abs(t_s), gamma)
         dyn_N = att_N + ts_n
         dyn_F = -d_cam - d_f
         dyn_M = att_M - qc4 * ts_n
-        w_not = 1.0 - w_att
-        w_dyn = w_not * w_band
-        w_sep = w_not - w_dyn
-        normal = w_att * att_N + w_dyn * dyn_N + w_sep * sep_N
-        chordwise = w_att * att_F + w_dyn * dyn_F
-        moment = w_att * att_M + w_dyn * dyn_M + w_sep * sep_M
+        if blend > 0.0:
+            w_band = _window(x_dyn, params.alpha_dynamic_min, params.alpha_dynamic_max, blend)
+            w_not = 1.0 - w_att
+            w_dyn = w_not * w_band
+            w_sep = w_not - w_dyn
+            normal = w_att * att_N + w_dyn * dyn_N + w_sep * sep_N
+            chordwise = w_att * att_F + w_dyn * dyn_F
+            moment = w_att * att_M + w_dyn * dyn_M + w_sep * sep_M
+        else:
+            normal = np.where(att, att_N, np.where(in_band, dyn_N, sep_N))
+            chordwise = np.where(att, att_F, np.where(in_band, dyn_F, 0.0))
+            moment = np.where(att, att_M, np.where(in_band, dyn_M, sep_M))
 
     return StripLoads(normal_N=normal, chordwise_N=chordwise, moment_le_Nm=moment, regime=regime,
                       alpha_tot=alpha_tot, alpha_eff=alpha_eff, gamma=gamma, lag_y=lag_y)
