@@ -16,6 +16,12 @@ Angles used below (radians):
   gamma      MST-Stall 1/4-chord relative angle, Eq. 13 with atan2. With downwash 'lag'
              (w = U(alpha - alpha')) its numerator is U alpha_eff - c theta_dot/2, i.e. gamma
              is exactly the angle of DeLaurier's velocity V to the chord (mst-spec 4.1).
+
+Points of action (mst-spec 3.5): N_c (and, in the dynamic band, the suction turned normal) at
+c/4, apparent mass N_a at c/2, plus the couples M_ac (attached and dynamic band) and M_a (all
+regimes: it is non-circulatory); separated normal force (Eq. 7-8) at c/2, M_ac dropped.
+Note: Eq. 18 has no plunge-rate term, so in steady flow MST-Stall strips between the stall
+limit and the dynamic-band limit are in the dynamic band (regime 1), not separated.
 """
 from __future__ import annotations
 
