@@ -96,7 +96,7 @@ def test_bad_geometry_is_user_error(kw, key):
 
 def test_bad_motion_is_user_error():
     with pytest.raises(UserError) as e:
-        CrankRocker.synthesize(0.0, 0.0, rocker_m=0.03, ground_m=0.06)
+        CrankRocker.synthesize(0.0, math.radians(0.001), rocker_m=0.03, ground_m=0.06)
     assert e.value.key == "motion.flap_amplitude_deg" and "sinusoid" in str(e.value)
     with pytest.raises(UserError) as e:
         CrankRocker.synthesize(math.radians(50), math.radians(45), rocker_m=0.03, ground_m=0.06)
@@ -116,3 +116,11 @@ def test_grashof_violation_is_user_error():
     # Crank not the shortest link -> not a crank-rocker either.
     with pytest.raises(UserError):
         replace(m, crank_m=0.04, coupler_m=0.045, rocker_m=0.05, ground_m=0.06).check_grashof()
+
+
+@pytest.mark.parametrize("synthesis", ["extremes", "harmonic"])
+def test_zero_amplitude_is_a_steady_linkage(synthesis):
+    """interface.md: a flap amplitude of 0 is a steady case -> zero-length crank, beta = theta_0."""
+    m = CrankRocker.synthesize(TH0, 0.0, rocker_m=0.03, ground_m=0.06, synthesis=synthesis)
+    assert m.is_steady and m.crank_m == 0.0
+    assert np.allclose(m.flap_angle(np.linspace(0, 2 * np.pi, 50)), TH0, atol=1e-12), "rocker held at theta_0"

@@ -88,11 +88,15 @@ class CrankRocker:
         if synthesis not in SYNTHESES:
             raise UserError(f"'{synthesis}' is not allowed; allowed values: "
                             + ", ".join(f"'{s}'" for s in SYNTHESES), key="rig.synthesis")
-        if not theta_1 > math.radians(0.01):
+        if theta_1 == 0.0:
+            # Steady case (interface.md: a flap amplitude of 0 is allowed): a degenerate linkage
+            # with a zero-length crank holds the rocker at theta_0; the rig then holds the wing.
+            pass
+        elif not theta_1 >= math.radians(0.01):
             raise UserError(
                 f"a crank-rocker cannot produce a flap amplitude of {math.degrees(theta_1):g} deg "
-                "(the crank length would be zero); use motion.drive = 'sinusoid' for a steady "
-                "or near-steady case, or a motion.flap_amplitude_deg >= 0.01", key="motion.flap_amplitude_deg")
+                "(the crank length would be almost zero); use motion.flap_amplitude_deg = 0 (steady), "
+                ">= 0.01, or motion.drive = 'sinusoid'", key="motion.flap_amplitude_deg")
         lo, hi = theta_0 - theta_1, theta_0 + theta_1
         if not (-math.pi / 2 < lo and hi < math.pi / 2):
             raise UserError(
@@ -105,8 +109,8 @@ class CrankRocker:
                 f"extreme rocker-pin positions, outside the rocker circle, so rig.ground_length_m "
                 f"({ground_m:g} m) must be larger than rig.rocker_length_m ({rocker_m:g} m)",
                 key="rig.ground_length_m")
-        mech = cls._from_swing(lo, hi, theta_0, theta_1, rocker_m, ground_m, "extremes")
-        if synthesis == "harmonic":
+        mech = cls._from_swing(lo, hi, theta_0, theta_1, rocker_m, ground_m, synthesis)
+        if synthesis == "harmonic" and theta_1 > 0.0:
             mech = cls._harmonic(theta_0, theta_1, rocker_m, ground_m, mech)
         return mech
 
@@ -115,8 +119,11 @@ class CrankRocker:
         """Time-ratio-1 crank-rocker with the rocker swing [beta_min, beta_max] (see module doc)."""
         p1 = b * np.array([math.sin(beta_min), -math.cos(beta_min)])
         p2 = b * np.array([math.sin(beta_max), -math.cos(beta_max)])
-        chord = np.linalg.norm(p1 - p2)
-        u = (p1 - p2) / chord
+        chord = float(np.linalg.norm(p1 - p2))
+        if chord > 0.0:
+            u = (p1 - p2) / chord
+        else:   # zero swing: the limit direction of P1 - P2 (minus the pin's direction of motion)
+            u = -np.array([math.cos(beta_min), math.sin(beta_min)])
         # |p1 + s u| = d with s > 0 (beyond P1): s^2 + 2 s (p1.u) + b^2 - d^2 = 0.
         pu = float(p1 @ u)
         s = -pu + math.sqrt(pu * pu + d * d - b * b)
@@ -175,6 +182,11 @@ class CrankRocker:
 
     # ---------------------------------------------------------------------------------------
     # positions (vectorized over the crank angle)
+
+    @property
+    def is_steady(self) -> bool:
+        """Zero flap amplitude: zero-length crank, the rocker stands still at theta_0."""
+        return self.crank_m == 0.0
 
     @property
     def grashof_margin_m(self) -> float:

@@ -48,7 +48,17 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
     ti.endTime = end_time
     ti.verboseMode = 0
     ti.generalizedAlpha.spectralRadius = s.spectral_radius
-    ti.generalizedAlpha.useNewmark = s.integrator == "newmark"   # Newmark beta = 1/4, gamma = 1/2
+    # Newmark: the undamped average-acceleration rule (beta = 1/4, gamma = 1/2) with index-3
+    # constraints lets the joint reactions (= the load cell) oscillate from step to step, and
+    # index-2 constraints are not implemented for ObjectJointGeneric offsets. So 'newmark' uses
+    # the dissipative Newmark family with the damping of solver.spectral_radius rho:
+    # alpha = (1 - rho)/(1 + rho), gamma = 1/2 + alpha, beta = (1/2 + gamma)^2 / 4
+    # (rho = 1 is the classic trapezoidal rule).
+    if s.integrator == "newmark":
+        al = (1.0 - s.spectral_radius) / (1.0 + s.spectral_radius)
+        ti.generalizedAlpha.useNewmark = True
+        ti.generalizedAlpha.newmarkGamma = 0.5 + al
+        ti.generalizedAlpha.newmarkBeta = 0.25 * (1.0 + al) ** 2
     ti.generalizedAlpha.computeInitialAccelerations = True
     ti.newton.useModifiedNewton = s.newton == "modified"
     ti.newton.relativeTolerance = s.relative_tolerance

@@ -18,8 +18,9 @@
   ([0,1,1,0,0,0]), so the undriven mechanism has exactly 1 DOF per side.
 * **Drive**: each crank's pivot is a 6-axis ``ObjectJointGeneric`` whose rotation about the
   flapping axis is prescribed by a symbolic (C++) ``offsetUserFunction`` (exudyn-notes 2): the
-  crank speed rises from rest with a C1 smooth-step ramp over ``rig.ramp_cycles`` flap cycles,
-  ``psi(t) = psi_0 + omega T S(t/T)``, ``S(x) = x^3 - x^4/2``, then ``psi = omega t`` exactly
+  crank speed rises from rest with a C2 smooth-step ramp ``s(x) = 10x^3 - 15x^4 + 6x^5`` over
+  ``rig.ramp_cycles`` flap cycles, ``psi(t) = psi_0 + omega T S(t/T)``, ``S(x) = int_0^x s =
+  5x^4/2 - 3x^5 + x^6`` (S(1) = 1/2), then ``psi = omega t`` exactly
   (``psi_0 = omega T / 2`` makes the phase after the ramp that of Eq. 20). The two cranks turn in
   opposite senses (twin cranks geared together), mirror images in the rig's x-z plane, so both
   wings have the same flap angle at every instant (interface.md). The motor torque is the drive
@@ -29,9 +30,10 @@
   node describes (Rxyz has a gimbal lock at pitch 0 for this axis).
 * ``motion.drive = 'sinusoid'``: no crank or coupler; the rocker hinge itself is the 6-axis drive
   joint with ``beta(t) = theta_0 + s(t/T) theta_1 sin(2 pi f t)`` (Eq. 20 exactly after the ramp;
-  ``s(x) = 3x^2 - 2x^3`` multiplies the amplitude, so the start is smooth). The reported "crank"
+  the C2 smooth step ``s(x)`` multiplies the amplitude, so the start is smooth). The reported "crank"
   angle is then the phase ``2 pi f t``; the motor torque is the rocker drive torque (power =
-  torque x d beta/dt).
+  torque x d beta/dt). A crank-rocker with ``motion.flap_amplitude_deg = 0`` (a steady case) has a
+  zero-length crank; the rig then holds the rocker at theta_0 with the same 6-axis joint.
 * **Wings**: ``add_wing(mbs, cfg, side, rocker_body, root_local_HT, strip_y)`` (engineer B's
   :mod:`exuflap.rig.wings`) with the root frame on the rocker at the hinge, offset
   ``wing.root_offset_m`` along the span, chord along the rig x axis at beta = 0 pitched by
@@ -71,6 +73,12 @@ def rot_y(a):
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
+
+# Joint reactions of ObjectJointGeneric (Exudyn 1.13.6, measured with a hanging body under an
+# applied torque): ForceLocal is the force on the MARKER-0 body, but TorqueLocal is the torque on
+# the MARKER-1 body (the two differ in convention). Our drive joints have the stand as marker 0,
+# so the torque driving the crank / rocker (marker 1) is +TorqueLocal.
+_TORQUE_SIGN = 1.0
 
 _A_Z = rot_y(0.5 * math.pi)   # joint frame whose local z is the body's local x (flapping axis)
 
@@ -206,9 +214,9 @@ class Rig:
     # -- read-outs (valid on the current state: inside user functions or after a solve) ------
     def stand_force(self, mbs) -> np.ndarray:
         """Force of ground on the stand, global (joint frame = global axes; ForceLocal acts on marker 1 = stand)."""
-        # Measured (Exudyn 1.13.6, ground = marker 0): ForceLocal is the force on the marker-0
-        # side, so the force on the stand is its negative; the sign is checked by the
-        # load cell = -sum m a test (tests/test_rig.py).
+        # Measured (Exudyn 1.13.6): ForceLocal is the force on the marker-0 body (ground here),
+        # so the force on the stand (marker 1) is its negative; checked by the load cell =
+        # -sum m a test (tests/test_rig.py).
         ot = _exu().OutputVariableType
         return -np.asarray(mbs.GetObjectOutput(self.stand_joint, ot.ForceLocal))
 
@@ -237,7 +245,7 @@ class Rig:
 
     def crank_angle_rad(self, mbs, t=None) -> float:
         """Right crank angle psi in [0, 2 pi) (Eq. 20 phase, see crank_rocker); sinusoid: 2 pi f t."""
-        if self.mechanism is None:
+        if self.mechanism is None or self.mechanism.is_steady:
             if t is None:
                 raise ValueError("sinusoid drive: crank_angle_rad needs the time t (it is the phase 2 pi f t)")
             return float(np.mod(self.omega * t, 2 * np.pi))
@@ -247,8 +255,24 @@ class Rig:
     def motor_torque_Nm(self, mbs) -> float:
         """Drive torque about the flapping axis in the drive sense, summed over sides (full-rig equivalent)."""
         ot = _exu().OutputVariableType
-        tq = sum(s * float(mbs.GetObjectOutput(j, ot.TorqueLocal)[2]) for s, j in zip(self.sides, self.drive_joints))
+        tq = sum(s * _TORQUE_SIGN * float(mbs.GetObjectOutput(j, ot.TorqueLocal)[2])
+                 for s, j in zip(self.sides, self.drive_joints))
         return tq * (2.0 if self.half else 1.0)
+
+    def _driven_bodies(self):
+        if self.mechanism is None or self.mechanism.is_steady:
+            return self.rockers
+        return self.cranks
+
+    def motor_power_W(self, mbs) -> float:
+        """Drive power sum(torque . omega) of the driven bodies (full-rig equivalent)."""
+        ot = _exu().OutputVariableType
+        ax = self.R_rig[:, 0]
+        p = 0.0
+        for j, b in zip(self.drive_joints, self._driven_bodies()):
+            om = float(np.asarray(mbs.GetNodeOutput(b.node, ot.AngularVelocity)) @ ax)
+            p += _TORQUE_SIGN * float(mbs.GetObjectOutput(j, ot.TorqueLocal)[2]) * om
+        return p * (2.0 if self.half else 1.0)
 
     def kinetic_energy(self, mbs) -> float:
         return float(sum(b.kinetic_energy(mbs) for b in self.bodies))
@@ -324,21 +348,22 @@ class Rig:
 
 
 def crank_schedule(t, omega, T):
-    """Crank angle increment psi(t) - psi_0 (smooth-step speed ramp over T, then omega t - psi_0)."""
+    """Crank angle increment psi(t) - psi_0: speed omega s(t/T) with the C2 smooth step
+    s(x) = 10x^3 - 15x^4 + 6x^5 (speed, acceleration and jerk continuous), then omega t - psi_0."""
     t = np.asarray(t, float)
     if T <= 0.0:
         return omega * t
     x = np.clip(t / T, 0.0, 1.0)
-    return np.where(t < T, omega * T * (x ** 3 - 0.5 * x ** 4), omega * (t - 0.5 * T))
+    return np.where(t < T, omega * T * x ** 4 * (2.5 - 3.0 * x + x * x), omega * (t - 0.5 * T))
 
 
 def sinusoid_schedule(t, omega, theta_1, T):
-    """beta(t) - theta_0 = s(t/T) theta_1 sin(omega t), s(x) = 3x^2 - 2x^3 (Eq. 20 after the ramp)."""
+    """beta(t) - theta_0 = s(t/T) theta_1 sin(omega t), s = C2 smooth step (Eq. 20 after the ramp)."""
     t = np.asarray(t, float)
     if T <= 0.0:
         return theta_1 * np.sin(omega * t)
     x = np.clip(t / T, 0.0, 1.0)
-    return (3 * x ** 2 - 2 * x ** 3) * theta_1 * np.sin(omega * t)
+    return x ** 3 * (10.0 - 15.0 * x + 6.0 * x * x) * theta_1 * np.sin(omega * t)
 
 
 def _symbolic_drive(mbs, joint, kind, sign, omega, T, theta_1, keep):
@@ -350,20 +375,22 @@ def _symbolic_drive(mbs, joint, kind, sign, omega, T, theta_1, keep):
         def uf(mbs, t, itemNumber, par):
             if T > 0.0:
                 x = t * (1.0 / T)
-                ramp = (x * x * x - 0.5 * x * x * x * x) * (omega * T)
+                ramp = (x * x * x * x * (2.5 - 3.0 * x + x * x)) * (omega * T)
                 ang = esym.IfThenElse(t < T, ramp, (t - 0.5 * T) * omega)
             else:
                 ang = t * omega
             return [0, 0, 0, 0, 0, ang * sign]
+
     else:
         def uf(mbs, t, itemNumber, par):
             wave = esym.sin(t * omega) * theta_1
             if T > 0.0:
                 x = t * (1.0 / T)
-                ang = esym.IfThenElse(t < T, (x * x * 3.0 - x * x * x * 2.0) * wave, wave)
+                ang = esym.IfThenElse(t < T, (x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)) * wave, wave)
             else:
                 ang = wave
             return [0, 0, 0, 0, 0, ang * sign]
+
     sym = au.CreateSymbolicUserFunction(mbs, uf, "offsetUserFunction", itemIndex=joint)
     keep.append(sym)   # the expression tree must outlive the simulation
     mbs.SetObjectParameter(joint, "offsetUserFunction", sym)
@@ -429,9 +456,11 @@ def build_rig(mbs, cfg, strip_y, *, add_wing=None) -> Rig:
         rocker, com_r = _add_bar(mbs, f"rocker{side:+d}", hinge, pin_b, R_r, cfg, g)
         m_hinge_st = _marker(mbs, stand, R_rig, np.zeros(3), hinge, R_rig.T @ R_r @ _A_Z)
         m_hinge_r = _marker(mbs, rocker.body, R_r, com_r, hinge, _A_Z)
-        if mech is None:
+        if mech is None or mech.is_steady:
+            # Prescribed rotation (sinusoid drive), or the wing held at theta_0 (zero amplitude).
             j = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_hinge_st, m_hinge_r], constrainedAxes=[1] * 6))
-            _symbolic_drive(mbs, j, "rocker", side, omega, T, theta_1, keep)
+            if mech is None:
+                _symbolic_drive(mbs, j, "rocker", side, omega, T, theta_1, keep)
             drives.append(j)
         else:
             mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_hinge_st, m_hinge_r], constrainedAxes=[1, 1, 1, 1, 1, 0]))
