@@ -1,0 +1,142 @@
+"""The aeroelastic coupling: strips on the Exudyn rig (issue 4, part 3).
+
+Short runs (2 flap cycles, 1 ms steps) of the paper's rectangular wing; statistics over the last
+cycle. Tolerances are stated in every assertion.
+"""
+import numpy as np
+import pytest
+
+from exuflap import simulate
+from exuflap.config import RunConfig, load_run
+from exuflap.results import cycle_stats
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def _cfg(**over):
+    base = {"solver.cycles": 2.0, "aero.strips": 12, "output.plots": False}
+    base.update(over)
+    return RunConfig().with_overrides(base)
+
+
+def _stats(cfg, cols, key):
+    mean, lo, hi = cycle_stats(cols["time_s"], cols[key], cfg.period_s, 1.0)
+    return mean, 0.5 * (hi - lo)
+
+
+@pytest.fixture(scope="module")
+def rigid_sinusoid():
+    cfg = _cfg(**{"structure.model": "rigid", "motion.drive": "sinusoid"})
+    return cfg, simulate.run(cfg).columns
+
+
+@pytest.fixture(scope="module")
+def prescribed():
+    cfg = _cfg(**{"structure.model": "none", "motion.drive": "sinusoid"})
+    return cfg, simulate.run(cfg).columns
+
+
+def test_rigid_wing_on_rig_equals_prescribed_analysis(rigid_sinusoid, prescribed):
+    """A rigid wing on the rig, sinusoid drive = the prescribed rigid analysis (within 1 %)."""
+    cfg_r, rig = rigid_sinusoid
+    cfg_p, pre = prescribed
+    for key in ("lift_N", "thrust_N"):
+        m_r, a_r = _stats(cfg_r, rig, key)
+        m_p, a_p = _stats(cfg_p, pre, key)
+        scale = max(abs(m_p), a_p)
+        assert abs(m_r - m_p) < 0.01 * scale, f"{key} mean {m_r} vs prescribed {m_p} (1 % of {scale})"
+        assert abs(a_r - a_p) < 0.01 * a_p, f"{key} amplitude {a_r} vs prescribed {a_p} (1 %)"
+
+
+@pytest.mark.slow
+def test_stiff_beam_wing_equals_prescribed_analysis(prescribed):
+    """A beam wing 1000x stiffer than the default (first bending ~450 Hz) = rigid analysis, 1 %."""
+    base = RunConfig().wing.structure.plate.youngs_modulus_pa
+    cfg = _cfg(**{"structure.model": "beam", "motion.drive": "sinusoid",
+                  "wing.structure.plate.youngs_modulus_pa": 1000.0 * base})
+    cols = simulate.run(cfg).columns
+    cfg_p, pre = prescribed
+    for key in ("lift_N", "thrust_N"):
+        m_r, a_r = _stats(cfg, cols, key)
+        m_p, a_p = _stats(cfg_p, pre, key)
+        scale = max(abs(m_p), a_p)
+        assert abs(m_r - m_p) < 0.01 * scale, f"{key} mean {m_r} vs prescribed {m_p} (1 % of {scale})"
+        assert abs(a_r - a_p) < 0.01 * a_p, f"{key} amplitude {a_r} vs prescribed {a_p} (1 %)"
+
+
+def test_loadcell_is_aero_plus_inertial(rigid_sinusoid):
+    """Load cell = aerodynamic + inertial (-sum m a_cm, computed from the bodies' own states).
+
+    The inertial part is computed independently of the load cell, so the identity holds to the
+    Newton tolerance (relative 1e-6 of the residual), not by construction: 1e-5 of the peak force.
+    """
+    cfg, c = rigid_sinusoid
+    for lc, aero, inert in (("loadcell_vertical_N", "lift_N", "inertial_vertical_N"),
+                            ("loadcell_horizontal_N", "thrust_N", "inertial_horizontal_N")):
+        resid = c[lc] - c[aero] - c[inert]
+        peak = np.abs(c[lc]).max()
+        assert np.abs(resid[1:]).max() < 1e-5 * peak, f"{lc}: max |lc - aero - inertial| {np.abs(resid).max()}"
+
+
+def test_inertial_part_has_zero_cycle_mean(rigid_sinusoid):
+    """In periodic motion the inertial force's cycle mean vanishes (< 0.2 % of its amplitude)."""
+    cfg, c = rigid_sinusoid
+    for key in ("inertial_vertical_N", "inertial_horizontal_N"):
+        mean, amp = _stats(cfg, c, key)
+        assert abs(mean) < 2e-3 * max(amp, 1e-9) + 1e-9, f"{key}: cycle mean {mean} vs amplitude {amp}"
+
+
+def _main_harmonic(cfg, c, key):
+    """Index of the dominant harmonic of the last cycle (1 = flapping frequency)."""
+    T = cfg.period_s
+    t = c["time_s"]
+    sel = t >= t[-1] - T + 1e-12
+    x = c[key][sel][:-1] if np.isclose(t[sel][0] + T, t[-1]) else c[key][sel]
+    spec = np.abs(np.fft.rfft(x - x.mean()))
+    return int(np.argmax(spec[1:8]) + 1)
+
+
+def test_pitch0_vertical_at_flapping_frequency_horizontal_at_twice():
+    """Paper Sec. 3.2, Fig. 4-a: at pitch 0 the vertical force's main frequency is f, the
+    horizontal force's is 2 f (crank-rocker drive, rigid wing)."""
+    cfg = _cfg(**{"structure.model": "rigid", "motion.pitch_deg": 0.0})
+    c = simulate.run(cfg).columns
+    assert _main_harmonic(cfg, c, "loadcell_vertical_N") == 1
+    assert _main_harmonic(cfg, c, "loadcell_horizontal_N") == 2
+
+
+@pytest.mark.slow
+def test_implicit_and_iterative_agree_and_explicit_converges():
+    """Flexible (beam) wing: implicit and the paper's iterative coupling agree within 0.5 %;
+    explicit coupling's error against implicit shrinks as the step shrinks (first order)."""
+    def run(coupling, h):
+        cfg = _cfg(**{"structure.model": "beam", "solver.coupling": coupling, "solver.step_s": h})
+        c = simulate.run(cfg).columns
+        return cfg, c
+
+    cfg_i, imp = run("implicit", 1e-3)
+    cfg_t, itr = run("iterative", 1e-3)
+    for key in ("loadcell_vertical_N", "loadcell_horizontal_N"):
+        m_i, a_i = _stats(cfg_i, imp, key)
+        m_t, a_t = _stats(cfg_t, itr, key)
+        assert abs(a_t - a_i) < 0.005 * a_i, f"{key} amplitude implicit {a_i} iterative {a_t} (0.5 %)"
+        assert abs(m_t - m_i) < 0.005 * a_i, f"{key} mean implicit {m_i} iterative {m_t} (0.5 % of amp)"
+    errs = []
+    for h in (2e-3, 5e-4):
+        cfg_e, exp = run("explicit", h)
+        cfg_r, ref = run("implicit", h)
+        a_e = _stats(cfg_e, exp, "loadcell_vertical_N")[1]
+        a_r = _stats(cfg_r, ref, "loadcell_vertical_N")[1]
+        errs.append(abs(a_e - a_r) / a_r)
+    assert errs[1] < 0.5 * errs[0], f"explicit error does not shrink with the step: {errs}"
+
+
+def test_paper_run_files_load_and_default_case_is_pitch20():
+    """runs/paper-pitch20.toml is the built-in default case; pitch00 differs only in pitch."""
+    p20 = load_run(ROOT / "runs" / "paper-pitch20.toml")
+    p00 = load_run(ROOT / "runs" / "paper-pitch00.toml")
+    default = RunConfig()
+    strip = lambda c: {**c.to_dict(), "wing": {**c.to_dict()["wing"], "file": None}}  # noqa: E731
+    assert strip(p20) == strip(default)
+    assert p00.motion.pitch_deg == 0.0
+    assert strip(p00.with_overrides({"motion.pitch_deg": 20.0})) == strip(default)
