@@ -117,3 +117,19 @@ def test_filter_equals_fixed_k_single_harmonic(k):
     _, cl2, ct2, _, _ = _plunge_series(k, "filter", ar=6.0, model="mst-stall", h0c=0.05)
     assert np.max(np.abs(cl1 - cl2)) < 3e-3 * np.max(np.abs(cl1)), "lift: filter vs fixed-k"
     assert np.max(np.abs(ct1 - ct2)) < 3e-3 * np.max(np.abs(ct1)), "thrust: filter vs fixed-k"
+
+
+def test_filter_state_trial_evaluations_do_not_commit():
+    """Implicit coupling: evaluating trial states from the same FilterState never changes it, and
+    the returned lag_y is the exact step from the accepted state to the trial angle."""
+    p, opt = AeroParams(alpha_stall_max=1.0, alpha_stall_min=-1.0), AeroOptions(model="mst", lag="filter")
+    y0, a0 = np.array([0.05, -0.02]), np.array([0.04, 0.0])
+    st = lag.FilterState(y0.copy(), a0.copy(), 1e-3)
+    rate = lag.filter_rate(6.0, np.array([0.2, 0.2]), 5.58)
+    for vn in (0.3, 0.6, -0.2):
+        kin = StripKinematics(np.full(2, 6.0), np.full(2, vn), np.zeros(2), np.zeros(2), np.zeros(2))
+        ld = evaluate(kin, [0.2, 0.2], [0.1, 0.1], 6.0, 1.2, 1.8e-5, 5.58, 4.0, 0.0, p, opt, lag_state=st)
+        assert np.array_equal(st.y, y0) and np.array_equal(st.alpha, a0), "committed state untouched"
+        assert np.allclose(ld.lag_y, lag.filter_step(y0, a0, ld.alpha_tot, 1e-3, rate), rtol=1e-14)
+        tup = evaluate(kin, [0.2, 0.2], [0.1, 0.1], 6.0, 1.2, 1.8e-5, 5.58, 4.0, 0.0, p, opt, lag_state=(y0, a0, 1e-3))
+        assert np.array_equal(tup.normal_N, ld.normal_N), "tuple (y, alpha, dt) form is the same"

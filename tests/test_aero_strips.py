@@ -323,3 +323,22 @@ def test_strip_layout_and_mean_incidence():
     assert geometry.mean_incidence(p, 0.1, t0, t1, kinematics="scalar") == pytest.approx(p + 0.1)
     with pytest.raises(ValueError, match="'section-frame', 'scalar'"):
         geometry.mean_incidence(p, 0.0, t0, t1, kinematics="bogus")
+
+
+def test_kernel_imports_neither_exudyn_nor_config():
+    """DESIGN.md import direction: exuflap/aero/*.py import only numpy/scipy/stdlib and aero itself."""
+    import ast
+    from pathlib import Path
+    import exuflap.aero as pkg
+    for path in Path(pkg.__file__).parent.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [("." * node.level) + (node.module or "")]
+            else:
+                continue
+            for name in names:
+                assert "exudyn" not in name and "config" not in name and not name.startswith(".."), \
+                    f"{path.name} imports {name}"

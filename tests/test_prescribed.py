@@ -187,3 +187,14 @@ def test_flap_filter_close_to_fixed_k_and_aero_none():
 def test_filter_step_used_by_prescribed_is_exact_rate():
     """The prescribed path's filter rate is 2 U C2 / c (mst-spec 5)."""
     assert lag.filter_rate(3.7, 0.03, 6.0) == pytest.approx(2 * 3.7 * (0.181 + 0.772 / 6) / 0.03)
+
+
+def test_config_level_bad_input():
+    """Unknown model names and reversed stall limits are user errors naming the key and choices."""
+    from exuflap.errors import UserError
+    with pytest.raises(UserError, match="aero.model.*'mst', 'mst-stall', 'none'"):
+        load_run(RUN_MST, {"aero.model": "delaurier"})
+    with pytest.raises(UserError, match="alpha_stall_min_deg.*must be < 0"):
+        load_run(RUN_MST, {"wing.aero.alpha_stall_max_deg": 5.0, "wing.aero.alpha_stall_min_deg": 6.0})
+    with pytest.raises(UserError, match="stall limits in the wrong order"):
+        load_run(RUN_MST, {"wing.aero.alpha0_deg": 9.0})
