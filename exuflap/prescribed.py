@@ -5,7 +5,9 @@ Motions (interface.md ``motion.kind``):
   R_y(pitch) e_z; chord pitched by pitch + wing_pitch (the paper's flat plate, Sec. 2.4:
   pitch 0, wing_pitch 6 deg). ``plunge_m`` is z (positive along the rig normal, i.e. up).
 - ``flap``: root flapping by Eq. 20, beta = theta0 + theta1 sin(2 pi f t), about the rig's x axis
-  R_y(pitch) e_x; right wing rotated by +beta, left wing by -beta (mirror image).
+  R_y(pitch) e_x; right wing rotated by +beta, left wing by -beta (mirror image). The
+  prescribed analysis always uses the ideal waveform of Eq. 20, whatever ``motion.drive`` says
+  (the crank-rocker waveform belongs to the rig models).
 
 Kinematics are analytic (exact LE position, velocity, acceleration and section frames of the
 rigid motion) and go through the section-frame route of mst-spec 2.1 (``aero.kinematics =
