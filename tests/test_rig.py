@@ -287,15 +287,34 @@ def test_solver_failure_is_simulation_error():
     assert "likely cause" in str(e.value)
 
 
-def test_with_engineer_b_rigid_wing():
-    """Load cell = -sum m a and the energy balance with exuflap.rig.wings (model 'rigid')."""
-    wings = pytest.importorskip("exuflap.rig.wings")
-    if not hasattr(wings, "add_wing"):
-        pytest.skip("exuflap.rig.wings.add_wing not available yet")
-    c, _ = run(standin=False)
+def _b_models():
+    try:
+        from exuflap.rig import wings
+    except ImportError:
+        return []
+    return [m for m in ("rigid", "beam", "ffrf") if m in getattr(wings, "_MODEL_CLASSES", {})]
+
+
+@pytest.mark.parametrize("model", ["rigid", "beam", "ffrf"])
+def test_with_engineer_b_wing_models(model):
+    """Load cell = -sum m a and motor work = change of kinetic + elastic energy with the wing
+    models of exuflap.rig.wings. Flexible wings: no gravity (WingModel has no gravitational
+    energy) and no structural damping (no dissipation read-out), one cycle, Newton relTol 1e-8
+    (at the default 1e-6 the FFRF wing agrees to 1.1e-6 only: the Newton tolerance, measured)."""
+    if model not in _b_models():
+        pytest.skip(f"exuflap.rig.wings has no '{model}' model yet")
+    over = {"structure__model": model, "standin": False}
+    if model != "rigid":
+        over.update(structure__gravity_m_s2=0.0, structure__damping_ratio=0.0, solver__cycles=1.0,
+                    solver__relative_tolerance=1e-8)
+    standin = over.pop("standin")
+    c, _ = run(standin=standin, **over)
     scale = np.abs(c["inertial_vertical_N"]).max()
-    assert np.abs(c["loadcell_vertical_N"] - c["inertial_vertical_N"]).max() <= 1e-6 * scale
-    assert np.abs(c["loadcell_horizontal_N"] - c["inertial_horizontal_N"]).max() <= 1e-6 * scale
-    e = c["ke"] + c["pe"] - c["ke"][0] - c["pe"][0]
+    for k in ("vertical", "horizontal"):
+        err = np.abs(c[f"loadcell_{k}_N"] - c[f"inertial_{k}_N"]).max()
+        assert err <= 1e-6 * scale, f"{model}: {k} load cell vs -sum m a: {err:.2e} of {scale:.2f} N (tol 1e-6 rel)"
+    e = c["ke"] + c["pe"] + c["el"]
+    e = e - e[0]
     w = np.concatenate([[0.0], np.cumsum(0.5 * (c["power"][1:] + c["power"][:-1]) * np.diff(c["time_s"]))])
-    assert np.abs(w - e).max() <= 0.01 * np.abs(e).max(), "motor work = energy change within 1 %"
+    err = np.abs(w - e).max()
+    assert err <= 0.01 * np.abs(e).max(), f"{model}: motor work vs energy change {err:.3e} J (tol 1 %)"

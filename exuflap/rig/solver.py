@@ -161,7 +161,7 @@ def simulate_rig(cfg, coupling=None, *, add_wing=None, return_system=False):
     except Exception as exc:  # exudyn raises RuntimeError / SolverError kinds
         t_fail = float(rec.base["time_s"][rec.n - 1]) if rec.n else 0.0
         raise SimulationError(f"Exudyn dynamic solver failed: {exc}", time_s=t_fail,
-                              cause=_likely_cause(cfg)) from exc
+                              cause=_likely_cause(cfg, exc)) from exc
     if ok is False or rec.n < n_steps + 1:
         t_fail = float(rec.base["time_s"][rec.n - 1]) if rec.n else 0.0
         raise SimulationError("Exudyn dynamic solver did not reach the end time", time_s=t_fail,
@@ -172,7 +172,9 @@ def simulate_rig(cfg, coupling=None, *, add_wing=None, return_system=False):
     return cols
 
 
-def _likely_cause(cfg):
+def _likely_cause(cfg, exc=None):
+    if exc is not None and "USER FUNCTION" in str(exc):
+        return "an exception in a Python user function (coupling / recorder), shown above"
     return ("Newton iterations did not converge -- a too large solver.step_s "
             f"({cfg.solver.step_s:g} s) for the wing's stiffness, a wing resonance near a flapping harmonic, "
             "or diverging aerodynamic loads; try a smaller solver.step_s, solver.newton = 'full' or a "
