@@ -8,7 +8,9 @@ the fixed step ``solver.step_s`` up to ``solver.cycles / motion.frequency_hz``, 
 per step (row 0 = the initial state at t = 0, including the initial accelerations) in a
 post-step user function into preallocated arrays.
 
-Columns (interface.md names): ``time_s, flap_angle_deg, crank_angle_deg, loadcell_vertical_N`` (+z),
+Columns (interface.md names): ``time_s, flap_angle_deg`` (right wing, tip up positive),
+``crank_angle_deg`` (right crank angle psi wrapped to [0, 360), = 2 pi f t mod 360 after the ramp;
+the phase 2 pi f t for the sinusoid drive), ``loadcell_vertical_N`` (+z),
 ``loadcell_horizontal_N`` (-x, thrust direction), ``loadcell_lateral_N`` (+y),
 ``inertial_vertical_N, inertial_horizontal_N`` (``-sum m a_cm`` of every moving body from its own
 state -- not load cell minus aero --, projected like the load cell), ``motor_torque_Nm,
