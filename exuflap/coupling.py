@@ -45,6 +45,7 @@ class StripCoupling:
         self._t_accepted = 0.0
         self._el_prev = None
         self._el_ref = None
+        self._hold = None
 
     # -- set-up ---------------------------------------------------------------------------
     def strip_stations(self):
@@ -77,8 +78,11 @@ class StripCoupling:
     def _states(self, mbs):
         return [w.section_state(mbs) for w in self.wings]
 
-    def evaluate(self, mbs, t):
-        """Evaluate all strips from the current (trial) state and apply the loads."""
+    def evaluate(self, mbs, t, hold=None):
+        """Evaluate all strips from the current (trial) state and apply the loads.
+
+        ``hold``: regime-test angles of an earlier evaluation to keep the strips' regimes.
+        """
         sts = self._states(mbs)
         cat = lambda name: np.concatenate([getattr(s, name) for s in sts])  # noqa: E731
         e_c, e_n = cat("e_c"), cat("e_n")
@@ -90,7 +94,7 @@ class StripCoupling:
         loads = strips.evaluate(
             kin, self.chord, self.widths, self.cfg.flow.speed_m_s, self.cfg.flow.density_kg_m3,
             self.cfg.flow.viscosity_pa_s, self.cfg.wing.aspect_ratio, self.cfg.motion.frequency_hz,
-            self.theta_bar, self.params, self.options, lag_state=lag_state)
+            self.theta_bar, self.params, self.options, lag_state=lag_state, hold=hold)
         f_le, f_te = strips.loads_to_point_forces(loads, self.chord, e_c, e_n)
         for w, s in zip(self.wings, self.slices):
             w.apply_strip_loads(mbs, f_le[s], f_te[s])
@@ -100,10 +104,19 @@ class StripCoupling:
 
     # -- user functions -------------------------------------------------------------------
     def _pre_newton_implicit(self, mbs, t, newton_it, discontinuous_it):
-        self.evaluate(mbs, t)
+        # The regimes are chosen at the step's first residual (the predictor state) and held
+        # through its Newton iterations: a strip whose angle sits at a stall limit would
+        # otherwise flip regime between iterates and Newton would not converge (the load is
+        # discontinuous there). The regimes still follow the motion step by step.
+        if newton_it == 0 or self._hold is None:
+            self._hold = None
+            self._hold = self.evaluate(mbs, t).switch
+        else:
+            self.evaluate(mbs, t, hold=self._hold)
 
     def _pre_step(self, mbs, t):
-        # Exudyn passes the start time of the step; the state is the last accepted one.
+        # Exudyn passes the END time of the coming step while the state is still the last
+        # accepted one: explicit loads are those of the step's start, applied over the step.
         self.evaluate(mbs, t)
         self._el_prev = None
         return True

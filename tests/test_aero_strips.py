@@ -342,3 +342,27 @@ def test_kernel_imports_neither_exudyn_nor_config():
             for name in names:
                 assert "exudyn" not in name and "config" not in name and not name.startswith(".."), \
                     f"{path.name} imports {name}"
+
+
+@pytest.mark.parametrize("model", ["mst", "mst-stall"])
+def test_hold_keeps_regimes_of_an_earlier_evaluation(model):
+    """``hold=loads.switch`` selects regimes from the earlier angles; holding a state's own
+    switch angles changes nothing (exact), holding another state's moves only the regime."""
+    opts = AeroOptions(model=model)
+    params = AeroParams(eta_s=0.18, cd_friction=0.068, cd_cross_upper=2.65, cd_cross_lower=2.65,
+                        alpha0=0.0, alpha_stall_max=math.radians(8.67), alpha_stall_min=math.radians(-8.67),
+                        alpha_dynamic_max=math.radians(8.67), alpha_dynamic_min=math.radians(-8.67))
+    th_att, th_sep = np.radians([8.0]), np.radians([20.0])
+    att = run_static(th_att, params=params, options=opts)
+    sep = run_static(th_sep, params=params, options=opts)
+    assert att.regime[0] == 0 and sep.regime[0] == 2
+    kin, _, _ = static_strips(th_att)
+    args = (kin, np.full(1, 0.03), np.full(1, 0.09), 3.7, RHO, MU, 6.0, 5.0, th_att, params, opts)
+    own = evaluate(*args, hold=att.switch)
+    assert np.array_equal(own.normal_N, att.normal_N) and np.array_equal(own.moment_le_Nm, att.moment_le_Nm)
+    held = evaluate(*args, hold=sep.switch)
+    assert held.regime[0] == 2, "held regime comes from the 20 deg evaluation"
+    assert held.chordwise_N[0] == 0.0, "separated: no chordwise force (Eq. 7-8)"
+    # Separated normal force at 8 deg: (Cd)c V_hat V_n / 2 c dy with V_n = U sin(8 deg) (static)
+    q = 0.5 * RHO * 3.7 ** 2 * 0.03 * 0.09
+    assert held.normal_N[0] / q == pytest.approx(2.65 * math.sin(th_att[0]), rel=1e-9)

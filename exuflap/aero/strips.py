@@ -51,6 +51,9 @@ class StripLoads:
     alpha_eff     alpha' + theta_bar (rad): lagged, finite-span effective angle
     gamma         1/4-chord relative angle (rad), Eq. 13 (diagnostic for MST)
     lag_y         filter state at this evaluation (filter lag), None for fixed-k
+    switch        (stall_x, x_dyn): the angles the regime tests of Eq. 6 / 17 and Eq. 18
+                  compared with the limits (x_dyn None for MST); pass back as ``hold=`` to
+                  keep the same regimes for another evaluation
     """
 
     normal_N: np.ndarray
@@ -61,6 +64,7 @@ class StripLoads:
     alpha_eff: np.ndarray
     gamma: np.ndarray
     lag_y: Optional[np.ndarray] = None
+    switch: Optional[tuple] = None
 
 
 def _as_strip_array(name, value, n):
@@ -86,7 +90,7 @@ def _window(x, lo, hi, blend):
 
 def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, aspect_ratio,
              frequency_hz, theta_bar, params: AeroParams, options: AeroOptions,
-             lag_state=None) -> StripLoads:
+             lag_state=None, hold=None) -> StripLoads:
     """Loads of all strips (both wings) at one instant.
 
     kin           StripKinematics (section frame, mst-spec 2.1)
@@ -100,6 +104,12 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
                   y at this instant), or ``lag.FilterState`` (or a tuple (y, alpha_tot, dt))
                   of the last accepted step, which is advanced exactly to this instant
                   (implicit coupling: trial states never change the committed memory)
+    hold          None, or the ``switch`` of an earlier evaluation: the regimes (and blend
+                  weights) are then taken from those angles instead of the current ones. The
+                  implicit coupling holds them over the Newton iterations of a step: a sharp
+                  switch that flips between iterates (a strip at its stall limit) would
+                  otherwise keep Newton from converging; the regimes still follow the motion
+                  step by step.
     """
     if not isinstance(kin, StripKinematics):
         raise TypeError("strips.evaluate: kin must be a StripKinematics")
@@ -228,6 +238,9 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
     sep_M = m_a - qc2 * sep_N
     # sep chordwise force = 0
 
+    if hold is not None:
+        stall_x = _as_strip_array("hold", hold[0], n)
+    switch_x = stall_x
     blend = options.blend_rad
     att = (stall_x >= params.alpha_stall_min) & (stall_x <= params.alpha_stall_max)
     w_att = _window(stall_x, params.alpha_stall_min, params.alpha_stall_max, blend) if blend > 0.0 else att
@@ -246,6 +259,9 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
         # Eq. 18: dynamic band; suction turned to the chord normal with sgn(gamma), chordwise
         # keeps camber and friction (mst-spec 4.3); the turned suction acts with N_c at c/4.
         x_dyn = gamma - options.pitch_rate_factor * ctd * inv_U
+        if hold is not None:
+            x_dyn = _as_strip_array("hold", hold[1], n)
+        switch_dyn = x_dyn
         in_band = (x_dyn >= params.alpha_dynamic_min) & (x_dyn <= params.alpha_dynamic_max)
         regime[~att & in_band] = DYNAMIC_STALL
         ts_n = np.copysign(np.abs(t_s), gamma)
@@ -266,7 +282,8 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
             moment = np.where(att, att_M, np.where(in_band, dyn_M, sep_M))
 
     return StripLoads(normal_N=normal, chordwise_N=chordwise, moment_le_Nm=moment, regime=regime,
-                      alpha_tot=alpha_tot, alpha_eff=alpha_eff, gamma=gamma, lag_y=lag_y)
+                      alpha_tot=alpha_tot, alpha_eff=alpha_eff, gamma=gamma, lag_y=lag_y,
+                      switch=(switch_x, switch_dyn if options.model != "mst" else None))
 
 
 def loads_to_point_forces(loads: StripLoads, chord, e_c, e_n):
