@@ -63,6 +63,7 @@ class StripCoupling:
         mode = self.cfg.solver.coupling
         if mode == "implicit":
             rig.add_pre_newton(self._pre_newton_implicit)
+            rig.add_post_newton(self._post_newton_implicit)
         elif mode == "explicit":
             rig.add_pre_step(self._pre_step)
         else:
@@ -104,15 +105,25 @@ class StripCoupling:
 
     # -- user functions -------------------------------------------------------------------
     def _pre_newton_implicit(self, mbs, t, newton_it, discontinuous_it):
-        # The regimes are chosen at the step's first residual (the predictor state) and held
-        # through its Newton iterations: a strip whose angle sits at a stall limit would
-        # otherwise flip regime between iterates and Newton would not converge (the load is
-        # discontinuous there). The regimes still follow the motion step by step.
-        if newton_it == 0 or self._hold is None:
-            self._hold = None
+        # Each strip's regime is held through a Newton solve: a strip whose angle sits at a
+        # stall limit would otherwise flip regime between iterates, and Newton would not
+        # converge (the load is discontinuous there). The first solve of a step takes the
+        # regimes of the predictor state; _post_newton_implicit checks them at the solution.
+        if (newton_it == 0 and discontinuous_it == 0) or self._hold is None:
             self._hold = self.evaluate(mbs, t).switch
         else:
             self.evaluate(mbs, t, hold=self._hold)
+
+    def _post_newton_implicit(self, mbs, t):
+        # Regimes at the converged state: if any strip's differs from the held one, the step is
+        # solved again with the new regimes (Exudyn's discontinuous iteration, at most
+        # solver.max_iterations times), so the accepted step's loads are those of its own state.
+        held = self._last[0].regime
+        loads = self.evaluate(mbs, t)
+        if np.array_equal(loads.regime, held):
+            return [0.0, -1.0]
+        self._hold = loads.switch
+        return [1.0e10, -1.0]
 
     def _pre_step(self, mbs, t):
         # Exudyn passes the END time of the coming step while the state is still the last

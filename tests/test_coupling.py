@@ -108,9 +108,17 @@ def test_pitch0_vertical_at_flapping_frequency_horizontal_at_twice():
 @pytest.mark.slow
 def test_implicit_and_iterative_agree_and_explicit_converges():
     """Flexible (beam) wing: implicit and the paper's iterative coupling agree within 0.5 %;
-    explicit coupling's error against implicit shrinks as the step shrinks (first order)."""
+    explicit coupling's error against implicit shrinks as the step shrinks (first order).
+
+    Model 'mst': with MST-Stall's dynamic band the default balsa wing falls into a torsional
+    limit cycle at its first torsion mode (~68 Hz with the air's apparent mass), driven by the
+    pitch-rate term of the band test (Eq. 18) switching strips in and out of the band; that
+    self-excited, switching response is not a smooth solution to compare schemes on
+    (docs/validation.md).
+    """
     def run(coupling, h):
-        cfg = _cfg(**{"structure.model": "beam", "solver.coupling": coupling, "solver.step_s": h})
+        cfg = _cfg(**{"structure.model": "beam", "solver.coupling": coupling, "solver.step_s": h,
+                      "aero.model": "mst"})
         c = simulate.run(cfg).columns
         return cfg, c
 

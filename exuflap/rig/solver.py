@@ -66,7 +66,9 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
     ti.newton.relativeTolerance = s.relative_tolerance
     ti.newton.absoluteTolerance = s.relative_tolerance * 1e-2
     ti.adaptiveStep = False
-    if coupling is not None and s.coupling == "iterative":
+    if coupling is not None:
+        # Discontinuous iterations: the paper's sub-iterations (iterative coupling, tolerance on
+        # the elastic deformation) or the implicit coupling's regime check (error 0 or 1e10).
         ti.discontinuous.iterationTolerance = s.iteration_tolerance
         ti.discontinuous.maxIterations = s.max_iterations
     ss.solution.file.write = False
