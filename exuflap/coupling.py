@@ -118,11 +118,13 @@ class StripCoupling:
         # Regimes at the converged state: if any strip's differs from the held one, the step is
         # solved again with the new regimes (Exudyn's discontinuous iteration, at most
         # solver.max_iterations times), so the accepted step's loads are those of its own state.
-        held = self._last[0].regime
-        loads = self.evaluate(mbs, t)
-        if np.array_equal(loads.regime, held):
+        # The last residual of a converged Newton solve is evaluated at the solution, so its
+        # loads carry the solution's own switch angles: no extra evaluation needed.
+        loads = self._last[0]
+        if np.array_equal(strips.regimes_of(loads.switch, self.params, self.options), loads.regime):
             return [0.0, -1.0]
         self._hold = loads.switch
+        self.evaluate(mbs, t, hold=self._hold)   # loads of the new regimes for the re-solve
         return [1.0e10, -1.0]
 
     def _pre_step(self, mbs, t):

@@ -366,3 +366,23 @@ def test_hold_keeps_regimes_of_an_earlier_evaluation(model):
     # Separated normal force at 8 deg: (Cd)c V_hat V_n / 2 c dy with V_n = U sin(8 deg) (static)
     q = 0.5 * RHO * 3.7 ** 2 * 0.03 * 0.09
     assert held.normal_N[0] / q == pytest.approx(2.65 * math.sin(th_att[0]), rel=1e-9)
+
+
+def test_switch_reports_own_angles_when_held_and_regimes_of_matches():
+    """``switch`` always carries the evaluated state's own test angles; ``regimes_of`` of them
+    equals the regimes an unheld evaluation selects (both models, sharp switching)."""
+    th = np.radians(np.linspace(-30.0, 30.0, 61))
+    for model in ("mst", "mst-stall"):
+        opts = AeroOptions(model=model)
+        free = run_static(th, options=opts)
+        assert np.array_equal(identify_regimes(free.switch, opts), free.regime)
+        kin, _, _ = static_strips(th)
+        n = kin.n
+        held = evaluate(kin, np.full(n, 0.03), np.full(n, 0.09), 3.7, RHO, MU, 6.0, 5.0, th, PLATE, opts,
+                        hold=run_static(th[::-1], options=opts).switch)
+        assert np.array_equal(held.switch[0], free.switch[0])
+
+
+def identify_regimes(switch, opts):
+    from exuflap.aero.strips import regimes_of
+    return regimes_of(switch, PLATE, opts)

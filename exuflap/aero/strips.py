@@ -51,9 +51,9 @@ class StripLoads:
     alpha_eff     alpha' + theta_bar (rad): lagged, finite-span effective angle
     gamma         1/4-chord relative angle (rad), Eq. 13 (diagnostic for MST)
     lag_y         filter state at this evaluation (filter lag), None for fixed-k
-    switch        (stall_x, x_dyn): the angles the regime tests of Eq. 6 / 17 and Eq. 18
-                  compared with the limits (x_dyn None for MST); pass back as ``hold=`` to
-                  keep the same regimes for another evaluation
+    switch        (stall_x, x_dyn): this state's own angles of the regime tests of Eq. 6 / 17
+                  and Eq. 18 (x_dyn None for MST), also when the regimes were held; pass back
+                  as ``hold=`` to keep these regimes, or to ``regimes_of`` to get them
     """
 
     normal_N: np.ndarray
@@ -238,9 +238,9 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
     sep_M = m_a - qc2 * sep_N
     # sep chordwise force = 0
 
+    switch_x = stall_x
     if hold is not None:
         stall_x = _as_strip_array("hold", hold[0], n)
-    switch_x = stall_x
     blend = options.blend_rad
     att = (stall_x >= params.alpha_stall_min) & (stall_x <= params.alpha_stall_max)
     w_att = _window(stall_x, params.alpha_stall_min, params.alpha_stall_max, blend) if blend > 0.0 else att
@@ -259,9 +259,9 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
         # Eq. 18: dynamic band; suction turned to the chord normal with sgn(gamma), chordwise
         # keeps camber and friction (mst-spec 4.3); the turned suction acts with N_c at c/4.
         x_dyn = gamma - options.pitch_rate_factor * ctd * inv_U
+        switch_dyn = x_dyn
         if hold is not None:
             x_dyn = _as_strip_array("hold", hold[1], n)
-        switch_dyn = x_dyn
         in_band = (x_dyn >= params.alpha_dynamic_min) & (x_dyn <= params.alpha_dynamic_max)
         regime[~att & in_band] = DYNAMIC_STALL
         ts_n = np.copysign(np.abs(t_s), gamma)
@@ -284,6 +284,18 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
     return StripLoads(normal_N=normal, chordwise_N=chordwise, moment_le_Nm=moment, regime=regime,
                       alpha_tot=alpha_tot, alpha_eff=alpha_eff, gamma=gamma, lag_y=lag_y,
                       switch=(switch_x, switch_dyn if options.model != "mst" else None))
+
+
+def regimes_of(switch, params: AeroParams, options: AeroOptions) -> np.ndarray:
+    """Regime codes (0/1/2) that the switch angles of ``StripLoads.switch`` select (sharp tests
+    of Eq. 6 / 17 and Eq. 18), e.g. to check held regimes against a state's own."""
+    stall_x, x_dyn = switch
+    att = (stall_x >= params.alpha_stall_min) & (stall_x <= params.alpha_stall_max)
+    regime = np.where(att, np.int8(ATTACHED), np.int8(SEPARATED))
+    if options.model != "mst" and x_dyn is not None:
+        in_band = (x_dyn >= params.alpha_dynamic_min) & (x_dyn <= params.alpha_dynamic_max)
+        regime[~att & in_band] = DYNAMIC_STALL
+    return regime
 
 
 def loads_to_point_forces(loads: StripLoads, chord, e_c, e_n):
