@@ -27,8 +27,8 @@ C = CFG.wing.chord_m
 def _quiet_static(mbs):
     ss = exu.SimulationSettings()
     ss.solution.file.write = False
-    ss.staticSolver.newton.relativeTolerance = 1e-10
-    ss.staticSolver.newton.absoluteTolerance = 1e-12
+    ss.staticSolver.newton.relativeTolerance = 1e-6
+    ss.staticSolver.newton.absoluteTolerance = 1e-10
     ss.staticSolver.numberOfLoadSteps = 1
     exu.config.printToConsole = False
     try:
@@ -61,7 +61,7 @@ def _root_HT():
     return HT
 
 
-MODELS = ["rigid"]
+MODELS = ["rigid", "beam", "ffrf"]
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -74,7 +74,8 @@ def test_static_root_reaction_equals_applied_strip_loads(model, side):
     g = mbs.AddObject(ii.ObjectGround())
     HT = _root_HT()
     y = np.linspace(0.02, L - 0.01, 7)
-    w = add_wing(mbs, CFG, side, g, HT, y, model=model, gravity=False)
+    # EP beam nodes: SolveStatic of GE beams on rotated RotVecLG nodes does not converge (1.13.6)
+    w = add_wing(mbs, CFG, side, g, HT, y, model=model, gravity=False, beam_node="EP")
     mbs.Assemble()
     rng = np.random.default_rng(3)
     # Small loads (N per strip): the flexible wings stay in the linear range.

@@ -397,11 +397,437 @@ class RigidWing(WingModel):
         return 0.5 * self.mass_kg * v @ v + 0.5 * om_b @ self.J_body @ om_b
 
 
-_MODEL_CLASSES = {"rigid": RigidWing}
+def _lin_weights(stations, grid):
+    """Element index k and weights (1 - xi, xi) of ``stations`` on the sorted ``grid`` (hat functions)."""
+    h = np.diff(grid)
+    k = np.clip(np.searchsorted(grid, stations, side="right") - 1, 0, len(grid) - 2)
+    xi = np.clip((stations - grid[k]) / h[k], 0.0, 1.0)
+    return k, 1.0 - xi, xi
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _stiffness_damping_beta(cfg, f1_hz):
+    """Stiffness-proportional damping C = beta K with zeta = beta omega_1 / 2 at mode 1."""
+    return 2.0 * cfg.structure.damping_ratio / (2.0 * math.pi * f1_hz)
+
+
+def euler_bernoulli_frequencies(cfg: RunConfig):
+    """Analytic clamped-free frequencies of the beam section (Hz): bending 1, 2 and St-Venant torsion 1.
+
+    f_b,k = (beta_k L)^2 / (2 pi L^2) sqrt(EI / m'), beta_1 L = 1.8751, beta_2 L = 4.6941;
+    f_t,1 = (pi / 2) / (2 pi L) sqrt(GJ / I_p'), I_p' the polar mass moment per length.
+    """
+    s = wing_section(cfg)
+    L = s.half_span
+    fb = [(bl ** 2) / (2 * math.pi * L ** 2) * math.sqrt(s.ei_flap / s.mass_per_length) for bl in (1.875104069, 4.694091133)]
+    ft = 1.0 / (4.0 * L) * math.sqrt(s.gj / s.j_polar)
+    fe = 1.875104069 ** 2 / (2 * math.pi * L ** 2) * math.sqrt(s.ei_edge / s.mass_per_length)
+    return {"bending 1": fb[0], "bending 2": fb[1], "torsion 1": ft, "chordwise 1": fe}
+
+
+class BeamWing(WingModel):
+    """Chain of ObjectBeamGeometricallyExact on NodeRigidBodyRotVecLG nodes along the mid-chord line.
+
+    Beam axis at mid-chord (= COM and shear centre of the uniform plate); the chord is rigid per
+    section. With a LE spar the section's mass centre moves forward of the beam axis: that
+    offset cannot be represented in the GE beam section (only its inertia about the axis is
+    included), so the spar's inertial bending-torsion coupling is missing in this model.
+    Node local axes: x = span outward, y = -side * chord (LE<-TE for the right wing), z = normal.
+    Strip loads: force and moment about the mid-chord point, shared between the two nodes of the
+    element with the same hat weights that interpolate the section state (virtual work).
+    """
+
+    model = "beam"
+    beam_node = "RotVecLG"
+
+    def build(self, mbs, root_body, root_local_HT, gravity):
+        exu = _exu()
+        import exudyn.itemInterface as ii
+        from exudyn import rigidBodyUtilities as rbu
+
+        s, cfg = self.section, self.cfg
+        ne = cfg.structure.beam_elements
+        L, c = self.half_span, self.chord
+        self.s_nodes = np.linspace(0.0, L, ne + 1)
+        h = L / ne
+        R_nr = np.column_stack([[0.0, self.side, 0.0], [-self.side, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        self.R_nr = R_nr
+        p_r, R_r = self.root_HT0[:3, 3], self.root_HT0[:3, :3]
+        Rn = R_r @ R_nr
+        rv = list(rbu.RotationMatrix2RotationVector(Rn))
+        om_l = list(Rn.T @ self._om_root0)
+        self.nodes = []
+        for si in self.s_nodes:
+            p = p_r + R_r @ np.array([c / 2.0, self.side * si, 0.0])
+            v = _frame_point_velocity(self._v_root0, self._om_root0, p_r, p)
+            if self.beam_node == "EP":
+                ep = rbu.RotationMatrix2EulerParameters(Rn)
+                ep_t = rbu.AngularVelocity2EulerParameters_t(self._om_root0, ep)
+                self.nodes.append(mbs.AddNode(ii.NodeRigidBodyEP(referenceCoordinates=list(p) + list(ep),
+                                                                 initialVelocities=list(v) + list(ep_t))))
+            else:
+                self.nodes.append(mbs.AddNode(ii.NodeRigidBodyRotVecLG(referenceCoordinates=list(p) + rv,
+                                                                       initialVelocities=list(v) + om_l)))
+        sec = exu.BeamSection()
+        K6 = np.diag([s.ea, s.ga, s.ga, s.gj, s.ei_flap, s.ei_edge])
+        sec.stiffnessMatrix = K6
+        f1 = euler_bernoulli_frequencies(cfg)["bending 1"]
+        self.beta = _stiffness_damping_beta(cfg, f1)
+        sec.dampingMatrix = self.beta * K6
+        sec.inertia = np.diag([s.j_polar, s.j_flap, s.j_edge])
+        sec.massPerLength = s.mass_per_length
+        self.K6, self.h = K6, h
+        self.elements = [mbs.AddObject(ii.ObjectBeamGeometricallyExact(
+            nodeNumbers=[self.nodes[k], self.nodes[k + 1]], length=h, sectionData=sec)) for k in range(ne)]
+        self.markers = [mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n)) for n in self.nodes]
+        self.loads_f = [mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])) for m in self.markers]
+        self.loads_t = [mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])) for m in self.markers]
+        # lumped nodal masses / rotary inertias (momentum and energy diagnostics, gravity)
+        self.m_node = np.full(ne + 1, s.mass_per_length * h)
+        self.m_node[[0, -1]] *= 0.5
+        self.J_node = self.m_node[:, None] / s.mass_per_length * np.array([s.j_polar, s.j_flap, s.j_edge])[None, :]
+        if gravity:
+            g = cfg.structure.gravity_m_s2
+            for m, mi in zip(self.markers, self.m_node):
+                self.gravity_loads.append(mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, -mi * g])))
+        self._joint_in_root = np.eye(4)
+        self._joint_in_root[:3, :3] = R_nr
+        self._joint_in_root[:3, 3] = [c / 2.0, 0.0, 0.0]
+        m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=root_body, localHT=root_local_HT @ self._joint_in_root))
+        self.clamp_joint = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, self.markers[0]], constrainedAxes=[1] * 6))
+        self._k, self._w0, self._w1 = _lin_weights(self.strip_y, self.s_nodes)
+
+    def _read_nodes(self, mbs, acc=True):
+        exu = _exu()
+        ot = exu.OutputVariableType
+        nodes = self.nodes
+        P = np.array([mbs.GetNodeOutput(n, ot.Position) for n in nodes])
+        V = np.array([mbs.GetNodeOutput(n, ot.Velocity) for n in nodes])
+        W = np.array([mbs.GetNodeOutput(n, ot.AngularVelocity) for n in nodes])
+        R = np.array([mbs.GetNodeOutput(n, ot.RotationMatrix) for n in nodes]).reshape(-1, 3, 3)
+        if not acc:
+            return P, V, W, R, None, None
+        A = np.array([mbs.GetNodeOutput(n, ot.Acceleration) for n in nodes])
+        # LG nodes: velocity coordinates are the body-fixed angular velocity, so the angular
+        # acceleration is R @ (d/dt omega_local) taken from the system's ODE2 accelerations.
+        if self.beam_node == "EP":
+            AL = np.array([mbs.GetNodeOutput(n, ot.AngularAcceleration) for n in nodes])
+            return P, V, W, R, A, AL
+        qtt = np.asarray(mbs.systemData.GetODE2Coordinates_tt())
+        if not hasattr(self, "_rot_idx"):
+            self._rot_idx = np.array([mbs.GetNodeODE2Index(n) + 3 for n in nodes])[:, None] + np.arange(3)[None, :]
+        AL = np.einsum("nij,nj->ni", R, qtt[self._rot_idx])
+        return P, V, W, R, A, AL
+
+    def section_state(self, mbs) -> SectionState:
+        P, V, W, R, A, AL = self._read_nodes(mbs)
+        k, w0, w1 = self._k, self._w0[:, None], self._w1[:, None]
+        lerp = lambda X: w0 * X[k] + w1 * X[k + 1]  # noqa: E731
+        pm, vm, am, om, al = lerp(P), lerp(V), lerp(A), lerp(W), lerp(AL)
+        e_c = _unit(lerp(-self.side * R[:, :, 1]))
+        en = lerp(R[:, :, 2])
+        e_n = _unit(en - np.sum(en * e_c, 1)[:, None] * e_c)
+        hc = 0.5 * self.chord * e_c
+        wr = np.cross(om, hc)
+        ar = np.cross(al, hc) + np.cross(om, wr)
+        e_p = np.cross(e_n, e_c)
+        return SectionState(p_le=pm - hc, v_le=vm - wr, a_le=am - ar, e_c=e_c, e_n=e_n,
+                            theta_dot=np.sum(om * e_p, 1), theta_ddot=np.sum(al * e_p, 1),
+                            p_te=pm + hc, v_te=vm + wr, a_te=am + ar)
+
+    def apply_strip_loads(self, mbs, f_le, f_te):
+        f_le, f_te = self._check_loads(f_le, f_te)
+        exu = _exu()
+        ot = exu.OutputVariableType
+        k, w0, w1 = self._k, self._w0[:, None], self._w1[:, None]
+        # section chord direction at the current iterate (same interpolation as section_state)
+        R = np.array([mbs.GetNodeOutput(n, ot.RotationMatrix) for n in self.nodes]).reshape(-1, 3, 3)
+        e_c = _unit(w0 * (-self.side * R[k, :, 1]) + w1 * (-self.side * R[k + 1, :, 1]))
+        hc = 0.5 * self.chord * e_c
+        F = f_le + f_te
+        M = np.cross(-hc, f_le) + np.cross(hc, f_te)
+        NF = np.zeros((len(self.nodes), 3))
+        NM = np.zeros((len(self.nodes), 3))
+        np.add.at(NF, k, w0 * F)
+        np.add.at(NF, k + 1, w1 * F)
+        np.add.at(NM, k, w0 * M)
+        np.add.at(NM, k + 1, w1 * M)
+        for lf, lt, f, m in zip(self.loads_f, self.loads_t, NF, NM):
+            mbs.SetLoadParameter(lf, "loadVector", f)
+            mbs.SetLoadParameter(lt, "loadVector", m)
+
+    def _tip_in_root(self, mbs):
+        exu = _exu()
+        ot = exu.OutputVariableType
+        p_r, R_r = self.root_frame(mbs)
+        p = np.asarray(mbs.GetNodeOutput(self.nodes[-1], ot.Position))
+        R = np.asarray(mbs.GetNodeOutput(self.nodes[-1], ot.RotationMatrix)).reshape(3, 3)
+        return R_r.T @ (p - p_r), R_r.T @ (-self.side * R[:, 1])
+
+    def tip_deflection_m(self, mbs) -> float:
+        return float(self._tip_in_root(mbs)[0][2])
+
+    def tip_twist_deg(self, mbs) -> float:
+        ec = self._tip_in_root(mbs)[1]
+        return math.degrees(math.atan2(-ec[2], ec[0]))
+
+    def momentum_rate(self, mbs) -> np.ndarray:
+        exu = _exu()
+        A = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.Acceleration) for n in self.nodes])
+        return self.m_node @ A
+
+    def kinetic_energy(self, mbs) -> float:
+        P, V, W, R, _, _ = self._read_nodes(mbs, acc=False)
+        Wl = np.einsum("nji,nj->ni", R, W)
+        return 0.5 * float(self.m_node @ np.sum(V * V, 1) + np.sum(self.J_node * Wl * Wl))
+
+    def elastic_energy(self, mbs) -> float:
+        """Sum over elements of h/2 e^T K6 e with the (element-constant) strains and curvatures."""
+        exu = _exu()
+        ot = exu.OutputVariableType
+        U = 0.0
+        ref = np.array([1.0, 0, 0, 0, 0, 0])  # the axial strain output is the stretch - 1? (see below)
+        for e in self.elements:
+            g = np.asarray(mbs.GetObjectOutputBody(e, ot.StrainLocal, localPosition=[0.5 * self.h, 0, 0]))
+            k = np.asarray(mbs.GetObjectOutputBody(e, ot.CurvatureLocal, localPosition=[0.5 * self.h, 0, 0]))
+            eps = np.concatenate([g, k])
+            U += 0.5 * self.h * eps @ self.K6 @ eps
+        del ref
+        return float(U)
+
+
+class FFRFWing(WingModel):
+    """ObjectFFRFreducedOrder from the wing's own plate FE model (plate_fe), Craig-Bampton reduced.
+
+    Mesh ``structure.span_elements x structure.chord_elements`` (BFS bending + QM6 membrane,
+    slopes Guyan-condensed, root slopes clamped); Craig-Bampton with the root-edge nodes as the
+    (RBE2) interface, ``structure.modes`` fixed-interface eigenmodes, the rigid-body interface
+    modes excluded, so the floating frame *is* the clamped root frame. The clamp therefore
+    acts on the floating frame's rigid-body node (MarkerNodeRigid), exactly equivalent to a
+    MarkerSuperElementRigid over the root nodes (all modes vanish there) and free of the
+    singularity of a rigid marker over the collinear root-edge nodes. The left wing is built
+    from the mirrored mesh (y -> -y, stiffness P K P with P = diag(1, -1, 1) per node).
+    Sections: LE / TE points interpolated linearly along the plate's LE / TE node lines; strip
+    loads go to the same nodes with the same weights (MarkerSuperElementPosition + LoadForceVector).
+    """
+
+    model = "ffrf"
+
+    def build(self, mbs, root_body, root_local_HT, gravity):
+        exu = _exu()
+        import exudyn.itemInterface as ii
+        from exudyn.FEM import FEMinterface, HCBstaticModeSelection
+
+        from . import plate_fe
+
+        cfg = self.cfg
+        fe = build_plate_model(cfg)
+        mesh, cp = fe["mesh"], fe["condensed"]
+        P = np.tile([1.0, float(self.side), 1.0], mesh.n_nodes)
+        Kmir = sp_diag(P) @ cp.K @ sp_diag(P)
+        pos = mesh.nodes * np.array([1.0, self.side, 1.0])
+        fem = FEMinterface()
+        fem.nodes = {"Position": pos}
+        fem.massMatrix = cp.M
+        fem.stiffnessMatrix = Kmir.tocsr()
+        els = mesh.elements
+        fem.elements = [{"Name": "plate", "Quad4": els}]
+        fem.surface = [{"Name": "plate", "Trigs": np.vstack([els[:, [0, 1, 2]], els[:, [0, 2, 3]]])}]
+        nm = cfg.structure.modes
+        fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[mesh.root_nodes], nEigenModes=nm,
+                                          useSparseSolver=False, computationMode=HCBstaticModeSelection.RBE2)
+        self.fem = fem
+        self.freqs_hz = np.asarray(fem.GetEigenFrequenciesHz())
+        self.beta = _stiffness_damping_beta(cfg, self.freqs_hz[0])
+        p_r, R_r = self.root_HT0[:3, 3], self.root_HT0[:3, :3]
+        g = [0.0, 0.0, -cfg.structure.gravity_m_s2] if gravity else [0.0, 0.0, 0.0]
+        d = mbs.CreateFFRFReducedOrderObject(
+            name=f"wing{self.side:+d}", femInterface=fem, referencePosition=list(p_r),
+            referenceRotationMatrix=R_r, initialVelocity=list(self._v_root0),
+            initialAngularVelocity=list(self._om_root0), stiffnessProportionalDamping=self.beta,
+            gravity=g, showMarkers=False)
+        dd = d["FFRFReducedOrderObjectDict"] if "FFRFReducedOrderObjectDict" in d else d
+        self.node_rigid, self.node_modal = dd["nRigidBody"], dd["nGenericODE2"]
+        self.body = dd["oFFRFreducedOrder"]
+        self.mesh = mesh
+        self.Psi = fem.modeBasis["matrix"]  # (3n, nm)
+        self.x_ref = pos
+        self.M_w = cp.M_w
+        self.K_red = self.Psi.T @ Kmir @ self.Psi
+        self.mass_kg = float(cp.M_w.sum())
+        m_frame = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=self.node_rigid))
+        self._joint_in_root = np.eye(4)
+        self.clamp_joint = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[self.root_marker, m_frame],
+                                                               constrainedAxes=[1] * 6))
+        # LE / TE node lines and strip weights along the span
+        self.le_nodes, self.te_nodes = mesh.le_nodes, mesh.te_nodes
+        s_nodes = np.linspace(0.0, mesh.span, mesh.n_span + 1)
+        self._k, self._w0, self._w1 = _lin_weights(self.strip_y, s_nodes)
+        self._edge = np.concatenate([self.le_nodes, self.te_nodes])
+        self._rows = (self._edge[:, None] * 3 + np.arange(3)[None, :])  # (2(ns+1), 3)
+        self._Psi_edge = self.Psi[self._rows.ravel()].reshape(len(self._edge), 3, -1)
+        self._x_edge = pos[self._edge]
+        ne = len(self.le_nodes)
+        self._ne = ne
+        self.node_markers = [mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=self.body, meshNodeNumbers=[int(k)],
+                                                                         weightingFactors=[1.0])) for k in self._edge]
+        self.node_loads = [mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0]))
+                           for m in self.node_markers]
+        del plate_fe
+
+    def _frame(self, mbs, acc=True):
+        exu = _exu()
+        ot = exu.OutputVariableType
+        n = self.node_rigid
+        p0 = np.asarray(mbs.GetNodeOutput(n, ot.Position))
+        R = np.asarray(mbs.GetNodeOutput(n, ot.RotationMatrix)).reshape(3, 3)
+        v0 = np.asarray(mbs.GetNodeOutput(n, ot.Velocity))
+        om_l = np.asarray(mbs.GetNodeOutput(n, ot.AngularVelocityLocal))
+        q = np.asarray(mbs.GetNodeOutput(self.node_modal, ot.Coordinates))
+        qt = np.asarray(mbs.GetNodeOutput(self.node_modal, ot.Coordinates_t))
+        if not acc:
+            return p0, R, v0, om_l, None, None, q, qt, None
+        a0 = np.asarray(mbs.GetNodeOutput(n, ot.Acceleration))
+        al_l = np.asarray(mbs.GetNodeOutput(n, ot.AngularAccelerationLocal)) if self._has_al(mbs) else self._al_local(mbs, R)
+        qtt = np.asarray(mbs.GetNodeOutput(self.node_modal, ot.Coordinates_tt))
+        return p0, R, v0, om_l, a0, al_l, q, qt, qtt
+
+    def _has_al(self, mbs):
+        if not hasattr(self, "_al_ok"):
+            exu = _exu()
+            try:
+                mbs.GetNodeOutput(self.node_rigid, exu.OutputVariableType.AngularAccelerationLocal)
+                self._al_ok = True
+            except Exception:  # noqa: BLE001 - capability probe
+                self._al_ok = False
+        return self._al_ok
+
+    def _al_local(self, mbs, R):
+        exu = _exu()
+        return R.T @ np.asarray(mbs.GetNodeOutput(self.node_rigid, exu.OutputVariableType.AngularAcceleration))
+
+    def _edge_kin(self, mbs, acc=True):
+        p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, acc)
+        x = self._x_edge + self._Psi_edge @ q
+        ut = self._Psi_edge @ qt
+        wx = np.cross(om, x)
+        P = p0 + x @ R.T
+        V = v0 + (wx + ut) @ R.T
+        A = None
+        if acc:
+            utt = self._Psi_edge @ qtt
+            A = a0 + (np.cross(al, x) + np.cross(om, wx) + 2.0 * np.cross(om, ut) + utt) @ R.T
+        return P, V, A
+
+    def section_state(self, mbs) -> SectionState:
+        P, V, A = self._edge_kin(mbs)
+        ne, k, w0, w1 = self._ne, self._k, self._w0[:, None], self._w1[:, None]
+        def interp(X):
+            le, te = X[:ne], X[ne:]
+            return w0 * le[k] + w1 * le[k + 1], w0 * te[k] + w1 * te[k + 1], (le[k + 1] - le[k]) + (te[k + 1] - te[k])
+        p_le, p_te, tan = interp(P)
+        v_le, v_te, tan_t = interp(V)
+        a_le, a_te, _ = interp(A)
+        d = p_te - p_le
+        c = np.linalg.norm(d, axis=1)
+        e_c = d / c[:, None]
+        dv = v_te - v_le
+        ec_t = (dv - e_c * np.sum(e_c * dv, 1)[:, None]) / c[:, None]
+        nr = self.side * np.cross(e_c, tan)
+        nr_t = self.side * (np.cross(ec_t, tan) + np.cross(e_c, tan_t))
+        nn = np.linalg.norm(nr, axis=1)
+        e_n = nr / nn[:, None]
+        en_t = (nr_t - e_n * np.sum(e_n * nr_t, 1)[:, None]) / nn[:, None]
+        theta_dot = -np.sum(dv * e_n, 1) / c
+        # d/dt of theta_dot (with the chord-length rate neglected: the chord is nearly inextensible)
+        theta_ddot = -(np.sum((a_te - a_le) * e_n, 1) + np.sum(dv * en_t, 1)) / c
+        return SectionState(p_le=p_le, v_le=v_le, a_le=a_le, e_c=e_c, e_n=e_n, theta_dot=theta_dot,
+                            theta_ddot=theta_ddot, p_te=p_te, v_te=v_te, a_te=a_te)
+
+    def apply_strip_loads(self, mbs, f_le, f_te):
+        f_le, f_te = self._check_loads(f_le, f_te)
+        ne, k, w0, w1 = self._ne, self._k, self._w0[:, None], self._w1[:, None]
+        NF = np.zeros((2 * ne, 3))
+        np.add.at(NF, k, w0 * f_le)
+        np.add.at(NF, k + 1, w1 * f_le)
+        np.add.at(NF, ne + k, w0 * f_te)
+        np.add.at(NF, ne + k + 1, w1 * f_te)
+        for ld, f in zip(self.node_loads, NF):
+            mbs.SetLoadParameter(ld, "loadVector", f)
+
+    def _tip_local(self, mbs):
+        exu = _exu()
+        q = np.asarray(mbs.GetNodeOutput(self.node_modal, exu.OutputVariableType.Coordinates))
+        u = self._Psi_edge @ q
+        return u[self._ne - 1], u[-1]  # tip LE, tip TE (frame = root frame)
+
+    def tip_deflection_m(self, mbs) -> float:
+        le, te = self._tip_local(mbs)
+        return float(0.5 * (le[2] + te[2]))
+
+    def tip_twist_deg(self, mbs) -> float:
+        le, te = self._tip_local(mbs)
+        return math.degrees(math.atan2(-(te[2] - le[2]), self.chord + te[0] - le[0]))
+
+    def elastic_energy(self, mbs) -> float:
+        exu = _exu()
+        q = np.asarray(mbs.GetNodeOutput(self.node_modal, exu.OutputVariableType.Coordinates))
+        return float(0.5 * q @ self.K_red @ q)
+
+    def _all_kin(self, mbs, acc):
+        p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, acc)
+        x = self.x_ref + (self.Psi @ q).reshape(-1, 3)
+        ut = (self.Psi @ qt).reshape(-1, 3)
+        wx = np.cross(om, x)
+        V = v0 + (wx + ut) @ R.T
+        A = None
+        if acc:
+            utt = (self.Psi @ qtt).reshape(-1, 3)
+            A = a0 + (np.cross(al, x) + np.cross(om, wx) + 2.0 * np.cross(om, ut) + utt) @ R.T
+        return V, A
+
+    def momentum_rate(self, mbs) -> np.ndarray:
+        _, A = self._all_kin(mbs, True)
+        return self.M_w.sum(0) @ A
+
+    def kinetic_energy(self, mbs) -> float:
+        V, _ = self._all_kin(mbs, False)
+        return 0.5 * float(np.sum(V * (self.M_w @ V)))
+
+
+def sp_diag(v):
+    import scipy.sparse as sps
+    return sps.diags(v)
+
+
+def build_plate_model(cfg: RunConfig, *, n_span=None, n_chord=None):
+    """Plate FE model of the right wing (root-frame coordinates): mesh, full (K, M), condensed model."""
+    from . import plate_fe
+
+    w, st = cfg.wing, cfg.structure
+    p = w.structure.plate
+    mesh = plate_fe.PlateMesh(w.chord_m, w.half_span_m, n_chord or st.chord_elements, n_span or st.span_elements)
+    spar = None
+    s = w.structure.spar
+    if s.outer_diameter_m > 0.0:
+        do, di = s.outer_diameter_m, s.outer_diameter_m - 2.0 * s.wall_thickness_m
+        a_s, i_s = math.pi / 4 * (do ** 2 - di ** 2), math.pi / 64 * (do ** 4 - di ** 4)
+        spar = {"ei": s.youngs_modulus_pa * i_s, "gj": s.shear_modulus_pa * 2 * i_s, "ea": s.youngs_modulus_pa * a_s,
+                "mass_per_length": s.density_kg_m3 * a_s}
+    K, M = plate_fe.assemble(mesh, e=p.youngs_modulus_pa, nu=p.poisson_ratio, t=p.thickness_m,
+                             rho=p.density_kg_m3, spar=spar)
+    return {"mesh": mesh, "K": K, "M": M, "condensed": plate_fe.condense(mesh, K, M, clamp_root=True)}
+
+
+_MODEL_CLASSES = {"rigid": RigidWing, "beam": BeamWing, "ffrf": FFRFWing}
+
 
 
 def add_wing(mbs, cfg: RunConfig, side: int, root_body: int, root_local_HT, strip_y, *,
-             model=None, gravity=True) -> WingModel:
+             model=None, gravity=True, beam_node="RotVecLG") -> WingModel:
     """Add one wing clamped to ``root_body`` and return its :class:`WingModel`.
 
     Args:
@@ -416,6 +842,9 @@ def add_wing(mbs, cfg: RunConfig, side: int, root_body: int, root_local_HT, stri
             the span) where sections are read and strip loads applied.
         model: 'rigid' | 'beam' | 'ffrf' (default ``cfg.structure.model``).
         gravity: add the wing's weight (``cfg.structure.gravity_m_s2`` along global -z).
+        beam_node: 'RotVecLG' (default, fastest in SolveDynamic) or 'EP' for the beam's nodes.
+            Measured in Exudyn 1.13.6: SolveStatic does not converge for GE beams on RotVecLG
+            nodes whose reference rotation is not the identity (even unloaded); EP nodes work.
 
     The wing starts in its undeformed shape with the rigid-body velocity of the root body's
     initial state (so a root body spinning at t=0 carries the wing with it).
@@ -435,6 +864,9 @@ def add_wing(mbs, cfg: RunConfig, side: int, root_body: int, root_local_HT, stri
         raise ValueError(f"strip_y must be non-empty and within 0..half_span ({L} m)")
     HT = np.asarray(root_local_HT, float).reshape(4, 4)
     w = _MODEL_CLASSES[model](cfg, side, strip_y)
+    if beam_node not in ("RotVecLG", "EP"):
+        raise ValueError(f"beam_node must be 'RotVecLG' or 'EP', got {beam_node!r}")
+    w.beam_node = beam_node
     p_b, R_b, v_b, om_b = body_initial_frame(mbs, root_body)
     w.root_body = root_body
     w.root_local_HT = HT
