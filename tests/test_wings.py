@@ -194,3 +194,62 @@ def test_default_wing_file_equals_builtin_default():
 
     w = load_wing(Path(__file__).resolve().parents[1] / "wings" / "rect-ar558.toml")
     assert dataclasses.replace(w, file=None) == RunConfig().wing
+
+
+def test_beam_clamped_frequencies_match_euler_bernoulli_and_st_venant():
+    """GE beam wing (10 elements): bending 1 vs (1.8751^2/2 pi L^2) sqrt(EI/m') and torsion 1 vs
+    (pi/2)/(2 pi L) sqrt(GJ/I_p') within 1 %; labels from the mode shapes."""
+    ref = wings.euler_bernoulli_frequencies(CFG)
+    fr = {d["mode"]: d["hz"] for d in wings.clamped_frequencies(CFG, "beam", 4)}
+    assert fr["bending 1"] == pytest.approx(ref["bending 1"], rel=0.01)
+    assert fr["torsion 1"] == pytest.approx(ref["torsion 1"], rel=0.01)
+    assert fr["bending 2"] == pytest.approx(ref["bending 2"], rel=0.03), "bend 2: +2.1 % at 10 elements (exudyn-notes)"
+
+
+def test_ffrf_clamped_frequencies_vs_plate_theory_and_beam():
+    """ffrf (12 x 4 plate, Craig-Bampton): bending 1 and torsion 1 within 3 % of a converged plate FE
+    reference (32 x 8, full model with slopes); bending 1 between beam (E c t^3/12) and plate-strip
+    (D c) theory; torsion 1 above free St-Venant by the root's restraint of chordwise bending
+    (expected ratio about 1.1 for L/c = 2.8: assert 1.05..1.20); ffrf vs beam: bending 1 within
+    5 %, torsion ratio as ffrf/St-Venant (beam torsion = St-Venant to 0.2 %)."""
+    from exuflap.rig import plate_fe as pf
+
+    ref = wings.euler_bernoulli_frequencies(CFG)
+    fe = wings.build_plate_model(CFG, n_span=32, n_chord=8)
+    f_ref, _ = pf.clamped_eigen(fe["K"], fe["M"], pf.root_clamp_dofs(fe["mesh"]), 3)
+    ff = {d["mode"]: d["hz"] for d in wings.clamped_frequencies(CFG, "ffrf", 4)}
+    fb = {d["mode"]: d["hz"] for d in wings.clamped_frequencies(CFG, "beam", 3)}
+    assert ff["bending 1"] == pytest.approx(f_ref[0], rel=0.03)
+    assert ff["torsion 1"] == pytest.approx(f_ref[1], rel=0.03)
+    nu = CFG.wing.structure.plate.poisson_ratio
+    assert 1.0 <= ff["bending 1"] / ref["bending 1"] <= 1.0 / math.sqrt(1 - nu ** 2)
+    assert 1.05 <= ff["torsion 1"] / ref["torsion 1"] <= 1.20
+    assert ff["bending 1"] == pytest.approx(fb["bending 1"], rel=0.05)
+    assert ff["torsion 1"] / fb["torsion 1"] == pytest.approx(ff["torsion 1"] / ref["torsion 1"], rel=0.01)
+
+
+@pytest.mark.parametrize("model", ["beam", "ffrf"])
+def test_left_wing_is_mirror_image(model):
+    """Same symmetric strip loads on a right and a left wing (y mirrored): mirrored deflection,
+    equal tip deflection and twist, root force y-component opposite (1e-6 rel)."""
+    res = []
+    for side in (1, -1):
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        g = mbs.AddObject(ii.ObjectGround())
+        y = np.linspace(0.05, L, 6)
+        w = add_wing(mbs, CFG, side, g, np.eye(4), y, model=model, gravity=False, beam_node="EP")
+        mbs.Assemble()
+        f_le = np.tile([0.01, 0.02 * side, 0.1], (6, 1))
+        f_te = np.tile([0.0, 0.0, -0.03], (6, 1))
+        w.apply_strip_loads(mbs, f_le, f_te)
+        _quiet_static(mbs)
+        st = w.section_state(mbs)
+        res.append((st, w.tip_deflection_m(mbs), w.tip_twist_deg(mbs), w.root_load(mbs)[0]))
+    (a, da, ta, fa), (b, db, tb, fb) = res
+    mir = np.array([1.0, -1.0, 1.0])
+    assert np.allclose(a.p_le * mir, b.p_le, atol=1e-9)
+    assert np.allclose(a.e_n * mir, b.e_n, atol=1e-9)
+    assert da == pytest.approx(db, rel=1e-6) and abs(da) > 1e-5
+    assert ta == pytest.approx(tb, rel=1e-6) and abs(ta) > 1e-4
+    assert np.allclose(fa * mir, fb, atol=1e-9)

@@ -880,3 +880,82 @@ def add_wing(mbs, cfg: RunConfig, side: int, root_body: int, root_local_HT, stri
     w.root_marker = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=root_body, localHT=HT))
     w.build(mbs, root_body, HT, gravity)
     return w
+
+
+# --------------------------------------------------------------------------------------------
+# Clamped-wing frequencies with mode labels (exuflap info)
+
+
+def _label_modes(measures):
+    """measures: list of dicts {'bending','torsion','chordwise','axial'} -> labels 'bending 1', ..."""
+    count = {}
+    out = []
+    for m in measures:
+        kind = max(m, key=m.get)
+        count[kind] = count.get(kind, 0) + 1
+        out.append(f"{kind} {count[kind]}")
+    return out
+
+
+def clamped_frequencies(cfg: RunConfig, model: str = "beam", n: int = 6) -> list:
+    """Lowest ``n`` natural frequencies of one wing clamped at its root, with mode labels.
+
+    Returns ``[{'mode': 'bending 1', 'hz': ...}, ...]`` lowest first. Labels from the tip
+    motion of each mode shape: flapwise (out-of-plane) translation -> 'bending', twist
+    (half-chord times tip rotation about the span) -> 'torsion', in-plane chordwise translation
+    -> 'chordwise', spanwise -> 'axial'.
+
+    * 'beam': Exudyn ComputeODE2Eigenvalues of the GE-beam wing with the root node's
+      coordinates constrained (dense solve).
+    * 'ffrf': the Craig-Bampton fixed-interface eigenmodes of the reduced plate model (Exudyn
+      FEMinterface.ComputeHurtyCraigBamptonModes) = clamped-root modes of the plate FE model.
+    """
+    exu = _exu()
+    import exudyn.itemInterface as ii
+    from exudyn.FEM import FEMinterface, HCBstaticModeSelection
+
+    if model == "beam":
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        g = mbs.AddObject(ii.ObjectGround())
+        w = add_wing(mbs, cfg, 1, g, np.eye(4), [0.0], model="beam", gravity=False)
+        mbs.Assemble()
+        root = [mbs.GetNodeODE2Index(w.nodes[0]) + k for k in range(6)]
+        old = exu.config.printToConsole
+        exu.config.printToConsole = False
+        try:
+            hz, vec = mbs.ComputeODE2Eigenvalues(constrainedCoordinates=root, numberOfEigenvalues=n,
+                                                 convert2Frequencies=True, ignoreAlgebraicEquations=True)
+        finally:
+            exu.config.printToConsole = old
+        i0 = mbs.GetNodeODE2Index(w.nodes[-1])
+        Rn = w.R_nr  # node axes in the root frame = global here
+        meas = []
+        for k in range(n):
+            d = Rn.T @ vec[i0:i0 + 3, k]
+            phi = vec[i0 + 3:i0 + 6, k]  # LG rotation vector increment, node-local axes
+            meas.append({"axial": abs(d[0]), "chordwise": abs(d[1]), "bending": abs(d[2]),
+                         "torsion": abs(phi[0]) * w.chord / 2.0})
+        hz = np.asarray(hz)[:n]
+    elif model == "ffrf":
+        fe = build_plate_model(cfg)
+        mesh, cp = fe["mesh"], fe["condensed"]
+        fem = FEMinterface()
+        fem.nodes = {"Position": mesh.nodes}
+        fem.massMatrix, fem.stiffnessMatrix = cp.M, cp.K
+        fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[mesh.root_nodes], nEigenModes=n,
+                                          useSparseSolver=False, computationMode=HCBstaticModeSelection.RBE2)
+        hz = np.asarray(fem.GetEigenFrequenciesHz())[:n]
+        Psi = fem.modeBasis["matrix"]
+        le, te = mesh.le_nodes[-1], mesh.te_nodes[-1]
+        meas = []
+        for k in range(n):
+            ul, ut = Psi[3 * le:3 * le + 3, k], Psi[3 * te:3 * te + 3, k]
+            meas.append({"bending": abs(ul[2] + ut[2]) / 2, "torsion": abs(ut[2] - ul[2]) / 2,
+                         "chordwise": abs(ul[0] + ut[0]) / 2, "axial": abs(ul[1] + ut[1]) / 2})
+    else:
+        raise UserError(f"'{model}' has no clamped frequencies; allowed values: 'beam', 'ffrf'",
+                        key="structure.model")
+    labels = _label_modes(meas)
+    order = np.argsort(hz)
+    return [{"mode": labels[i], "hz": float(hz[i])} for i in order]
