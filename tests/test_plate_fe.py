@@ -79,9 +79,9 @@ def test_mass_matrix_total_mass_and_inertia():
     assert cp.M_w.sum() == pytest.approx(m, rel=1e-12)
     assert Y @ cp.M_w @ Y == pytest.approx(m * L ** 2 / 3, rel=1e-10)
     assert X @ cp.M_w @ X == pytest.approx(m * C ** 2 / 3, rel=1e-10)
-    # the root-clamped condensation changes the rigid-rotation inertia only near the root
+    # the root-clamped model keeps the exact rigid-body inertia (mass from the free condensation)
     cpc = pf.condense(mesh, K, M, clamp_root=True)
-    assert Y @ cpc.M_w @ Y == pytest.approx(m * L ** 2 / 3, rel=1e-3)
+    assert Y @ cpc.M_w @ Y == pytest.approx(m * L ** 2 / 3, rel=1e-10)
 
 
 def test_cantilever_tip_line_load_between_beam_and_plate_theory():

@@ -86,7 +86,7 @@ def test_static_root_reaction_equals_applied_strip_loads(model, side):
     w.apply_strip_loads(mbs, f_le, f_te)  # loads at the deformed configuration, re-solve
     _quiet_static(mbs)
     st = w.section_state(mbs)
-    f, m = w.root_load(mbs)
+    f, m = w.root_load(mbs, solver="static")
     p0 = HT[:3, 3]
     F = f_le.sum(0) + f_te.sum(0)
     M = np.cross(st.p_le - p0, f_le).sum(0) + np.cross(st.p_te - p0, f_te).sum(0)
@@ -245,7 +245,7 @@ def test_left_wing_is_mirror_image(model):
         w.apply_strip_loads(mbs, f_le, f_te)
         _quiet_static(mbs)
         st = w.section_state(mbs)
-        res.append((st, w.tip_deflection_m(mbs), w.tip_twist_deg(mbs), w.root_load(mbs)[0]))
+        res.append((st, w.tip_deflection_m(mbs), w.tip_twist_deg(mbs), w.root_load(mbs, solver="static")[0]))
     (a, da, ta, fa), (b, db, tb, fb) = res
     mir = np.array([1.0, -1.0, 1.0])
     assert np.allclose(a.p_le * mir, b.p_le, atol=1e-9)
@@ -253,3 +253,94 @@ def test_left_wing_is_mirror_image(model):
     assert da == pytest.approx(db, rel=1e-6) and abs(da) > 1e-5
     assert ta == pytest.approx(tb, rel=1e-6) and abs(ta) > 1e-4
     assert np.allclose(fa * mir, fb, atol=1e-9)
+
+
+@pytest.mark.parametrize("model", ["beam", "ffrf"])
+def test_elastic_energy_equals_work_of_static_strip_loads(model):
+    """Clapeyron: for small static strip loads U_elastic = 1/2 sum f . (displacement of its point),
+    1e-3 rel (linear range; the beam's energy comes from its element strains and curvatures)."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    g = mbs.AddObject(ii.ObjectGround())
+    y = np.linspace(0.05, L, 6)
+    w = add_wing(mbs, CFG, 1, g, _root_HT(), y, model=model, gravity=False, beam_node="EP")
+    mbs.Assemble()
+    st0 = w.section_state(mbs)
+    rng = np.random.default_rng(5)
+    f_le, f_te = 0.05 * rng.normal(size=(6, 3)), 0.05 * rng.normal(size=(6, 3))
+    w.apply_strip_loads(mbs, f_le, f_te)
+    _quiet_static(mbs)
+    st = w.section_state(mbs)
+    work = 0.5 * (np.sum(f_le * (st.p_le - st0.p_le)) + np.sum(f_te * (st.p_te - st0.p_te)))
+    assert work > 0
+    assert w.elastic_energy(mbs) == pytest.approx(work, rel=1e-3)
+
+
+@pytest.mark.parametrize("model,tol", [("rigid", 1e-9), ("beam", 2e-2), ("ffrf", 1e-4)])
+def test_kinetic_energy_of_rigidly_spinning_wing(model, tol):
+    """At t=0 every model moves rigidly with the spinning root body: its kinetic energy equals the
+    rigid plate's 1/2 m v_cm^2 + 1/2 w.J.w (rigid exact; ffrf 1e-4: the thin-plate FE mass has no
+    through-thickness inertia, t^2/12 terms; beam: lumped nodal masses, 2 %)."""
+    mbs, w, b, HT, pb, Rb, vb, om, y = _spinning_root(model, 1)
+    s = wings.wing_section(CFG)
+    Rr = Rb @ HT[:3, :3]
+    pcm = pb + Rb @ HT[:3, 3] + Rr @ np.array([s.x_cm, L / 2, 0])
+    vcm = vb + np.cross(om, pcm - pb)
+    m, t = s.mass, s.thickness
+    Jb = m * np.diag([(L ** 2 + t ** 2) / 12, (C ** 2 + t ** 2) / 12, (C ** 2 + L ** 2) / 12])
+    omb = Rr.T @ om
+    ke = 0.5 * m * vcm @ vcm + 0.5 * omb @ Jb @ omb
+    assert w.kinetic_energy(mbs) == pytest.approx(ke, rel=tol)
+    assert w.elastic_energy(mbs) == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("model,tol", [("rigid", 1e-6), ("beam", 3e-2), ("ffrf", 1e-6)])
+def test_momentum_balance_with_loads_applied_inside_newton(model, tol):
+    """Clamped wing, time-varying strip loads set in a PreNewtonResidual user function (the coupling
+    route, on the current Newton iterate): at every step the wing's momentum rate sum(m a)
+    equals applied loads + weight - (load of the wing on its root). The 'wind-off load cell =
+    -sum m a_cm' identity. Rigid / ffrf: same mass model as the solver (1e-6 of the peak);
+    beam: lumped nodal masses vs the consistent GE-beam mass (3 %)."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    g = mbs.AddObject(ii.ObjectGround())
+    y = np.linspace(0.0, L, 8)
+    HT = _root_HT()
+    w = add_wing(mbs, CFG, 1, g, HT, y, model=model, gravity=True)
+    mbs.Assemble()
+    base = np.tile([0.02, 0.01, 0.2], (8, 1)) * (1 + y[:, None] / L)
+
+    def loads(t):
+        s = math.sin(2 * math.pi * 30 * t)
+        return base * s, -0.3 * base * s
+
+    last = {"f": loads(0.0)}  # PostStep is also called once before the first step
+
+    def pre_newton(mbs, t, newtonIt, discIt):
+        st = w.section_state(mbs)  # exercised on the iterate, as the coupling will
+        assert np.all(np.isfinite(st.p_le))
+        last["f"] = loads(t)
+        w.apply_strip_loads(mbs, *last["f"])
+        return True
+
+    mbs.SetPreNewtonResidualUserFunction(pre_newton)
+    rows = []
+
+    def post(mbs, t):
+        fl, ft = last["f"]  # the loads of the converged iterate
+        f_root, _ = w.root_load(mbs)
+        weight = np.array([0, 0, -w.mass_kg * CFG.structure.gravity_m_s2])
+        rows.append((w.momentum_rate(mbs), fl.sum(0) + ft.sum(0) + weight - f_root))
+        return True
+
+    mbs.SetPostStepUserFunction(post)
+    mbs.SolveDynamic(_dyn_settings(1e-3, 40))
+    ma = np.array([r[0] for r in rows])
+    rhs = np.array([r[1] for r in rows])
+    if model == "rigid":
+        assert np.abs(ma).max() < 1e-9, "a rigid wing clamped to ground does not accelerate"
+        scale = np.abs(rhs + np.array([0, 0, w.mass_kg * CFG.structure.gravity_m_s2])).max()
+    else:
+        scale = np.abs(ma).max()
+        assert scale > 0.05, "the wing must accelerate noticeably"
+    assert np.abs(ma - rhs).max() <= tol * scale, np.abs(ma - rhs).max() / scale

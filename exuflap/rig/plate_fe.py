@@ -267,8 +267,9 @@ class CondensedPlate:
 def condense(mesh: PlateMesh, K, M, *, clamp_root: bool = True) -> CondensedPlate:
     """Guyan-condense the slopes (w_x, w_y, w_xy) onto the translations (u, v, w).
 
-    With ``clamp_root`` the root nodes' slopes are set to zero instead of condensed (see module
-    docstring). Dense linear algebra: the wing models have at most a few hundred nodes.
+    With ``clamp_root`` the root nodes' slopes are set to zero instead of condensed in the
+    stiffness (see module docstring); the mass is always condensed with the free plate's static
+    shapes (exact rigid-body inertia). Dense linear algebra: the wing models have at most a few hundred nodes.
     """
     nn = mesh.n_nodes
     K = sp.csr_matrix(K)
@@ -283,18 +284,22 @@ def condense(mesh: PlateMesh, K, M, *, clamp_root: bool = True) -> CondensedPlat
     X = sla.cho_solve(sla.cho_factor(Kss), Kms.T)  # Kss^-1 Ksm
     Kc = Kmm - Kms @ X
     Kc = 0.5 * (Kc + Kc.T)
-    # Transformation of the bending DOFs (w, slopes) from the condensed w
+    # Mass: full bending vector q_b = [w; s] = [I; -X_w] w (slopes from the static condensation)
     w_dofs = dof[:, 2]
-    Tw = np.zeros((len(master), nn))  # only w columns matter for the scalar mass
-    # full bending vector q_b = [w; s] = [I; -X_w] w  (membrane slaves do not exist)
     wcols = np.arange(nn) * 3 + 2  # position of w in the master vector
-    Xw = X[:, wcols]
+    if clamp_root:
+        # Mass from the free-plate condensation: exact for the linear (rigid-body) w fields, so
+        # the FFRF body's inertia tensor is exact; the clamped-root shapes differ from the free
+        # ones only in the first element row, where the clamped modes hardly move.
+        slave_m = dof[:, 3:].ravel()
+        Xm = sla.cho_solve(sla.cho_factor(K[slave_m][:, slave_m].toarray()), K[slave_m][:, w_dofs].toarray())
+    else:
+        slave_m, Xm = slave, X[:, wcols]
     Mww = M[w_dofs][:, w_dofs].toarray()
-    Mws = M[w_dofs][:, slave].toarray()
-    Mss = M[slave][:, slave].toarray()
-    Mw = Mww - Mws @ Xw - Xw.T @ Mws.T + Xw.T @ Mss @ Xw
+    Mws = M[w_dofs][:, slave_m].toarray()
+    Mss = M[slave_m][:, slave_m].toarray()
+    Mw = Mww - Mws @ Xm - Xm.T @ Mws.T + Xm.T @ Mss @ Xm
     Mw = 0.5 * (Mw + Mw.T)
-    del Tw
     Mc = np.kron(Mw, np.eye(3))
     return CondensedPlate(mesh=mesh, K=sp.csr_matrix(Kc), M=sp.csr_matrix(Mc), M_w=Mw)
 

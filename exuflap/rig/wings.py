@@ -265,24 +265,31 @@ class WingModel:
         Rb = np.asarray(mbs.GetObjectOutputBody(b, ot.RotationMatrix, localPosition=[0.0, 0.0, 0.0])).reshape(3, 3)
         return p, Rb @ self.root_local_HT[:3, :3]
 
-    def root_load(self, mbs):
+    def root_load(self, mbs, solver: str = "dynamic"):
         """Force and moment (about the root-frame origin) that the wing exerts on the root body.
 
-        Global frame, from the clamp joint's reaction (valid after a solve / in a sensor-free
-        post-step): ``(force (3,), moment (3,))``.
+        Global frame, from the clamp joint's reaction: ``(force (3,), moment (3,))``. ``solver``
+        is the solver that produced the state: 'dynamic' (SolveDynamic, any implicit scheme) or
+        'static' (SolveStatic). Measured in Exudyn 1.13.6: the joint's Lagrange multipliers
+        (ForceLocal / TorqueLocal) come out with opposite signs from the two solvers for the
+        same physical state (a wing hanging from ground: static ForceLocal = +(force on the
+        marker-1 body), dynamic = -(force on the marker-1 body)).
         """
+        if solver not in ("dynamic", "static"):
+            raise ValueError(f"solver must be 'dynamic' or 'static', got {solver!r}")
         exu = _exu()
         ot = exu.OutputVariableType
         fl = np.asarray(mbs.GetObjectOutput(self.clamp_joint, ot.ForceLocal))
         tl = np.asarray(mbs.GetObjectOutput(self.clamp_joint, ot.TorqueLocal))
         p_r, R_r = self.root_frame(mbs)
-        # Joint frame = marker-0 frame (on the root body); ForceLocal acts on the marker-1 body
-        # (the wing), so the wing acts on the root body with the opposite sign.
+        # Joint frame = marker-0 frame (on the root body). SolveStatic: ForceLocal is the force on
+        # the marker-1 body (the wing), so the wing acts on the root body with the opposite sign.
         # Measured (Exudyn 1.13.6, static clamp tests): TorqueLocal is the Lagrange multiplier of
         # the rotation constraints, equal to diag(1, -1, -1) times the torque on the marker-1 body
         # in the joint frame (ForceLocal has no such flip).
         Rj = R_r @ self._joint_in_root[:3, :3]
-        f, m = -Rj @ fl, -Rj @ (_TORQUE_LOCAL_SIGN * tl)
+        sgn = -1.0 if solver == "static" else 1.0
+        f, m = sgn * (Rj @ fl), sgn * (Rj @ (_TORQUE_LOCAL_SIGN * tl))
         # Shift the moment from the joint point to the root-frame origin.
         pj = p_r + R_r @ self._joint_in_root[:3, 3]
         m = m + np.cross(pj - p_r, f)
@@ -589,13 +596,14 @@ class BeamWing(WingModel):
         exu = _exu()
         ot = exu.OutputVariableType
         U = 0.0
-        ref = np.array([1.0, 0, 0, 0, 0, 0])  # the axial strain output is the stretch - 1? (see below)
         for e in self.elements:
-            g = np.asarray(mbs.GetObjectOutputBody(e, ot.StrainLocal, localPosition=[0.5 * self.h, 0, 0]))
+            # StrainLocal comes as a Voigt vector (xx, yy, zz, yz, xz, xy) holding the beam's
+            # axial strain and the engineering shear strains gamma_y (xy), gamma_z (xz)
+            # (checked against N/EA and Q/kGA in a static test).
+            sv = np.asarray(mbs.GetObjectOutputBody(e, ot.StrainLocal, localPosition=[0.5 * self.h, 0, 0]))
             k = np.asarray(mbs.GetObjectOutputBody(e, ot.CurvatureLocal, localPosition=[0.5 * self.h, 0, 0]))
-            eps = np.concatenate([g, k])
+            eps = np.array([sv[0], sv[5], sv[4], k[0], k[1], k[2]])
             U += 0.5 * self.h * eps @ self.K6 @ eps
-        del ref
         return float(U)
 
 
