@@ -344,3 +344,69 @@ def test_momentum_balance_with_loads_applied_inside_newton(model, tol):
         scale = np.abs(ma).max()
         assert scale > 0.05, "the wing must accelerate noticeably"
     assert np.abs(ma - rhs).max() <= tol * scale, np.abs(ma - rhs).max() / scale
+
+
+@pytest.mark.parametrize("model", ["beam", "ffrf"])
+def test_free_decay_damping_ratio_and_frequency(model):
+    """Clamped wing, 5 ms tip-ward load pulse, free decay: logarithmic decrement of the tip
+    deflection gives structure.damping_ratio (0.02) within 10 %, the peak spacing the clamped first
+    bending frequency within 3 % (higher modes have died out after 0.1 s: zeta_2 = zeta_1 w_2/w_1)."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    g = mbs.AddObject(ii.ObjectGround())
+    y = np.linspace(0.0, L, 10)
+    w = add_wing(mbs, CFG, 1, g, np.eye(4), y, model=model, gravity=False)
+    mbs.Assemble()
+
+    def pre(mbs, t):
+        f = np.tile([0.0, 0.0, 0.05 if t < 0.005 else 0.0], (10, 1))
+        w.apply_strip_loads(mbs, f, f)
+        return True
+
+    tt, dd = [], []
+
+    def post(mbs, t):
+        tt.append(t)
+        dd.append(w.tip_deflection_m(mbs))
+        return True
+
+    mbs.SetPreStepUserFunction(pre)
+    mbs.SetPostStepUserFunction(post)
+    mbs.SolveDynamic(_dyn_settings(1e-3, 470))
+    tt, dd = np.array(tt), np.array(dd)
+    pk = [i for i in range(1, len(dd) - 1) if dd[i] > dd[i - 1] and dd[i] >= dd[i + 1] and tt[i] > 0.1]
+    assert len(pk) >= 4
+    zeta = np.log(dd[pk[0]] / dd[pk[-1]]) / (len(pk) - 1) / (2 * np.pi)
+    f_peaks = (len(pk) - 1) / (tt[pk[-1]] - tt[pk[0]])
+    f1 = wings.clamped_frequencies(CFG, model, 1)[0]["hz"]
+    assert zeta == pytest.approx(CFG.structure.damping_ratio, rel=0.10)
+    assert f_peaks == pytest.approx(f1, rel=0.03)
+
+
+def test_spar_stiffens_beam_and_ffrf_alike():
+    """With a LE carbon spar (6 x 0.5 mm tube), both models' first bending frequency follows beam
+    theory on the summed section, sqrt((EI_p+EI_s)/(m_p+m_s)) x the bare value (ffrf 5 %, beam 1 %),
+    and ffrf and beam agree within 5 %; the wing mass includes the spar."""
+    import dataclasses
+
+    spar = dataclasses.replace(CFG.wing.structure.spar, outer_diameter_m=0.006, wall_thickness_m=0.0005)
+    cfg = dataclasses.replace(CFG, wing=dataclasses.replace(
+        CFG.wing, structure=dataclasses.replace(CFG.wing.structure, spar=spar)))
+    s0, s1 = wings.wing_section(CFG), wings.wing_section(cfg)
+    assert s1.mass_spar == pytest.approx(1600 * math.pi / 4 * (0.006 ** 2 - 0.005 ** 2), rel=1e-12)
+    assert wings.wing_mass_kg(cfg) == pytest.approx((s0.mass_plate + s1.mass_spar) * L, rel=1e-12)
+    ratio = math.sqrt(s1.ei_flap / s0.ei_flap * s0.mass_per_length / s1.mass_per_length)
+    out = {}
+    for m in ("beam", "ffrf"):
+        f0 = wings.clamped_frequencies(CFG, m, 1)[0]["hz"]
+        f1 = wings.clamped_frequencies(cfg, m, 1)[0]["hz"]
+        out[m] = f1
+        assert f1 / f0 == pytest.approx(ratio, rel=0.05 if m == "ffrf" else 0.01), m
+    assert out["ffrf"] == pytest.approx(out["beam"], rel=0.05)
+    # and the spar wing builds and solves statically in the ffrf model
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    g = mbs.AddObject(ii.ObjectGround())
+    w = add_wing(mbs, cfg, 1, g, np.eye(4), [0.3, L], model="ffrf", gravity=False)
+    mbs.Assemble()
+    assert w.mass_kg == pytest.approx(wings.wing_mass_kg(cfg), rel=1e-9)

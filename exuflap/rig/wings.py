@@ -483,13 +483,26 @@ class BeamWing(WingModel):
         sec.stiffnessMatrix = K6
         f1 = euler_bernoulli_frequencies(cfg)["bending 1"]
         self.beta = _stiffness_damping_beta(cfg, f1)
-        sec.dampingMatrix = self.beta * K6
+        sec.dampingMatrix = self.beta * K6  # ignored by Exudyn 1.13.6, see the dampers below
         sec.inertia = np.diag([s.j_polar, s.j_flap, s.j_edge])
         sec.massPerLength = s.mass_per_length
         self.K6, self.h = K6, h
         self.elements = [mbs.AddObject(ii.ObjectBeamGeometricallyExact(
             nodeNumbers=[self.nodes[k], self.nodes[k + 1]], length=h, sectionData=sec)) for k in range(ne)]
         self.markers = [mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n)) for n in self.nodes]
+        # Measured in Exudyn 1.13.6: BeamSection.dampingMatrix is NOT transferred to
+        # ObjectBeamGeometricallyExact (GetObject shows zeros, a free decay does not decay).
+        # Stiffness-proportional damping is therefore added per element as a co-rotating
+        # rigid-body damper between its two nodes (frame of the first node: x = span), acting on
+        # the stretching rate and the relative angular velocity with beta * (EA, GJ, EI_f, EI_e)/h;
+        # for bending and torsion this is beta times the element's strain-energy rate.
+        self.dampers = []
+        if self.beta > 0.0:
+            Dd = self.beta * np.diag([s.ea, 0.0, 0.0, s.gj, s.ei_flap, s.ei_edge]) / h
+            for k in range(ne):
+                self.dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
+                    markerNumbers=[self.markers[k], self.markers[k + 1]], stiffness=np.zeros((6, 6)),
+                    damping=Dd)))
         self.loads_f = [mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])) for m in self.markers]
         self.loads_t = [mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])) for m in self.markers]
         # lumped nodal masses / rotary inertias (momentum and energy diagnostics, gravity)
