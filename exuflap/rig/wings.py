@@ -59,7 +59,7 @@ class SectionState:
     @property
     def e_p(self) -> np.ndarray:
         """Pitch axis e_n x e_c (= +y for a flat, unpitched wing, both wings)."""
-        return np.cross(self.e_n, self.e_c)
+        return _cross(self.e_n, self.e_c)
 
 
 # --------------------------------------------------------------------------------------------
@@ -153,6 +153,14 @@ def _exu():
     return exu
 
 
+def _cross(a, b):
+    """Row-wise cross product (broadcasting); 2-3x faster than np.cross on small arrays, which
+    matters in the user-function hot path."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+
+
 def _skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -198,7 +206,7 @@ _TORQUE_LOCAL_SIGN = np.array([1.0, -1.0, -1.0])
 
 
 def _frame_point_velocity(v0, om, p0, p):
-    return v0 + np.cross(om, p - p0)
+    return v0 + _cross(om, p - p0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -292,7 +300,7 @@ class WingModel:
         f, m = sgn * (Rj @ fl), sgn * (Rj @ (_TORQUE_LOCAL_SIGN * tl))
         # Shift the moment from the joint point to the root-frame origin.
         pj = p_r + R_r @ self._joint_in_root[:3, 3]
-        m = m + np.cross(pj - p_r, f)
+        m = m + _cross(pj - p_r, f)
         return f, m
 
     def _check_loads(self, f_le, f_te):
@@ -373,8 +381,8 @@ class RigidWing(WingModel):
         p, v, a, om, al, R = self._read(mbs)
         rl, rt = self._r_le @ R.T, self._r_te @ R.T  # global arms from the COM
         def kin(r):
-            wr = np.cross(om, r)
-            return p + r, v + wr, a + np.cross(al, r) + np.cross(om, wr)
+            wr = _cross(om, r)
+            return p + r, v + wr, a + _cross(al, r) + _cross(om, wr)
         p_le, v_le, a_le = kin(rl)
         p_te, v_te, a_te = kin(rt)
         e_c = np.broadcast_to(R[:, 0], (self.n, 3)).copy()
@@ -390,7 +398,7 @@ class RigidWing(WingModel):
         R = np.asarray(mbs.GetNodeOutput(self.node, exu.OutputVariableType.RotationMatrix)).reshape(3, 3)
         rl, rt = self._r_le @ R.T, self._r_te @ R.T
         F = f_le.sum(0) + f_te.sum(0)
-        T = np.cross(rl, f_le).sum(0) + np.cross(rt, f_te).sum(0)
+        T = _cross(rl, f_le).sum(0) + _cross(rt, f_te).sum(0)
         mbs.SetLoadParameter(self.load_force, "loadVector", F)
         mbs.SetLoadParameter(self.load_torque, "loadVector", T)
 
@@ -519,6 +527,10 @@ class BeamWing(WingModel):
         m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=root_body, localHT=root_local_HT @ self._joint_in_root))
         self.clamp_joint = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, self.markers[0]], constrainedAxes=[1] * 6))
         self._k, self._w0, self._w1 = _lin_weights(self.strip_y, self.s_nodes)
+        Wb = np.zeros((self.n, ne + 1))
+        r = np.arange(self.n)
+        Wb[r, self._k], Wb[r, self._k + 1] = self._w0, self._w1
+        self._Wb, self._Wb_T = Wb, Wb.T.copy()
 
     def _read_nodes(self, mbs, acc=True):
         exu = _exu()
@@ -544,16 +556,15 @@ class BeamWing(WingModel):
 
     def section_state(self, mbs) -> SectionState:
         P, V, W, R, A, AL = self._read_nodes(mbs)
-        k, w0, w1 = self._k, self._w0[:, None], self._w1[:, None]
-        lerp = lambda X: w0 * X[k] + w1 * X[k + 1]  # noqa: E731
-        pm, vm, am, om, al = lerp(P), lerp(V), lerp(A), lerp(W), lerp(AL)
-        e_c = _unit(lerp(-self.side * R[:, :, 1]))
-        en = lerp(R[:, :, 2])
+        X = self._Wb @ np.hstack([P, V, A, W, AL, R[:, :, 1], R[:, :, 2]])  # hat interpolation
+        pm, vm, am, om, al = X[:, 0:3], X[:, 3:6], X[:, 6:9], X[:, 9:12], X[:, 12:15]
+        e_c = _unit(-self.side * X[:, 15:18])
+        en = X[:, 18:21]
         e_n = _unit(en - np.sum(en * e_c, 1)[:, None] * e_c)
         hc = 0.5 * self.chord * e_c
-        wr = np.cross(om, hc)
-        ar = np.cross(al, hc) + np.cross(om, wr)
-        e_p = np.cross(e_n, e_c)
+        wr = _cross(om, hc)
+        ar = _cross(al, hc) + _cross(om, wr)
+        e_p = _cross(e_n, e_c)
         return SectionState(p_le=pm - hc, v_le=vm - wr, a_le=am - ar, e_c=e_c, e_n=e_n,
                             theta_dot=np.sum(om * e_p, 1), theta_ddot=np.sum(al * e_p, 1),
                             p_te=pm + hc, v_te=vm + wr, a_te=am + ar)
@@ -562,19 +573,14 @@ class BeamWing(WingModel):
         f_le, f_te = self._check_loads(f_le, f_te)
         exu = _exu()
         ot = exu.OutputVariableType
-        k, w0, w1 = self._k, self._w0[:, None], self._w1[:, None]
         # section chord direction at the current iterate (same interpolation as section_state)
         R = np.array([mbs.GetNodeOutput(n, ot.RotationMatrix) for n in self.nodes]).reshape(-1, 3, 3)
-        e_c = _unit(w0 * (-self.side * R[k, :, 1]) + w1 * (-self.side * R[k + 1, :, 1]))
+        e_c = _unit(-self.side * (self._Wb @ R[:, :, 1]))
         hc = 0.5 * self.chord * e_c
         F = f_le + f_te
-        M = np.cross(-hc, f_le) + np.cross(hc, f_te)
-        NF = np.zeros((len(self.nodes), 3))
-        NM = np.zeros((len(self.nodes), 3))
-        np.add.at(NF, k, w0 * F)
-        np.add.at(NF, k + 1, w1 * F)
-        np.add.at(NM, k, w0 * M)
-        np.add.at(NM, k + 1, w1 * M)
+        M = _cross(hc, f_te - f_le)
+        NF = self._Wb_T @ F  # transposed hat interpolation (virtual work)
+        NM = self._Wb_T @ M
         for lf, lt, f, m in zip(self.loads_f, self.loads_t, NF, NM):
             mbs.SetLoadParameter(lf, "loadVector", f)
             mbs.SetLoadParameter(lt, "loadVector", m)
@@ -693,6 +699,18 @@ class FFRFWing(WingModel):
         self._x_edge = pos[self._edge]
         ne = len(self.le_nodes)
         self._ne = ne
+        # Interpolation matrices over the edge nodes [LE nodes, TE nodes]: rows = strips.
+        # W_le / W_te give the LE / TE points, D the span tangent (LE + TE segment differences).
+        # apply_strip_loads uses the transposes: the same weights (virtual work).
+        n, k, w0, w1 = self.n, self._k, self._w0, self._w1
+        r = np.arange(n)
+        W = np.zeros((3 * n, 2 * ne))
+        W[r, k], W[r, k + 1] = w0, w1
+        W[n + r, ne + k], W[n + r, ne + k + 1] = w0, w1
+        W[2 * n + r, k], W[2 * n + r, k + 1] = -1.0, 1.0
+        W[2 * n + r, ne + k], W[2 * n + r, ne + k + 1] = -1.0, 1.0
+        self._W = W
+        self._W_le_T, self._W_te_T = W[:n].T.copy(), W[n:2 * n].T.copy()
         self.node_markers = [mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=self.body, meshNodeNumbers=[int(k)],
                                                                          weightingFactors=[1.0])) for k in self._edge]
         self.node_loads = [mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0]))
@@ -734,31 +752,29 @@ class FFRFWing(WingModel):
         p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, acc)
         x = self._x_edge + self._Psi_edge @ q
         ut = self._Psi_edge @ qt
-        wx = np.cross(om, x)
+        wx = _cross(om, x)
         P = p0 + x @ R.T
         V = v0 + (wx + ut) @ R.T
         A = None
         if acc:
             utt = self._Psi_edge @ qtt
-            A = a0 + (np.cross(al, x) + np.cross(om, wx) + 2.0 * np.cross(om, ut) + utt) @ R.T
+            A = a0 + (_cross(al, x) + _cross(om, wx) + 2.0 * _cross(om, ut) + utt) @ R.T
         return P, V, A
 
     def section_state(self, mbs) -> SectionState:
         P, V, A = self._edge_kin(mbs)
-        ne, k, w0, w1 = self._ne, self._k, self._w0[:, None], self._w1[:, None]
-        def interp(X):
-            le, te = X[:ne], X[ne:]
-            return w0 * le[k] + w1 * le[k + 1], w0 * te[k] + w1 * te[k + 1], (le[k + 1] - le[k]) + (te[k + 1] - te[k])
-        p_le, p_te, tan = interp(P)
-        v_le, v_te, tan_t = interp(V)
-        a_le, a_te, _ = interp(A)
+        n = self.n
+        X = self._W @ np.hstack([P, V, A])  # (3n, 9): one product for all interpolations
+        p_le, v_le, a_le = X[:n, 0:3], X[:n, 3:6], X[:n, 6:9]
+        p_te, v_te, a_te = X[n:2 * n, 0:3], X[n:2 * n, 3:6], X[n:2 * n, 6:9]
+        tan, tan_t = X[2 * n:, 0:3], X[2 * n:, 3:6]
         d = p_te - p_le
         c = np.linalg.norm(d, axis=1)
         e_c = d / c[:, None]
         dv = v_te - v_le
         ec_t = (dv - e_c * np.sum(e_c * dv, 1)[:, None]) / c[:, None]
-        nr = self.side * np.cross(e_c, tan)
-        nr_t = self.side * (np.cross(ec_t, tan) + np.cross(e_c, tan_t))
+        nr = self.side * _cross(e_c, tan)
+        nr_t = self.side * (_cross(ec_t, tan) + _cross(e_c, tan_t))
         nn = np.linalg.norm(nr, axis=1)
         e_n = nr / nn[:, None]
         en_t = (nr_t - e_n * np.sum(e_n * nr_t, 1)[:, None]) / nn[:, None]
@@ -770,12 +786,7 @@ class FFRFWing(WingModel):
 
     def apply_strip_loads(self, mbs, f_le, f_te):
         f_le, f_te = self._check_loads(f_le, f_te)
-        ne, k, w0, w1 = self._ne, self._k, self._w0[:, None], self._w1[:, None]
-        NF = np.zeros((2 * ne, 3))
-        np.add.at(NF, k, w0 * f_le)
-        np.add.at(NF, k + 1, w1 * f_le)
-        np.add.at(NF, ne + k, w0 * f_te)
-        np.add.at(NF, ne + k + 1, w1 * f_te)
+        NF = self._W_le_T @ f_le + self._W_te_T @ f_te  # transposed interpolation (virtual work)
         for ld, f in zip(self.node_loads, NF):
             mbs.SetLoadParameter(ld, "loadVector", f)
 
@@ -802,12 +813,12 @@ class FFRFWing(WingModel):
         p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, acc)
         x = self.x_ref + (self.Psi @ q).reshape(-1, 3)
         ut = (self.Psi @ qt).reshape(-1, 3)
-        wx = np.cross(om, x)
+        wx = _cross(om, x)
         V = v0 + (wx + ut) @ R.T
         A = None
         if acc:
             utt = (self.Psi @ qtt).reshape(-1, 3)
-            A = a0 + (np.cross(al, x) + np.cross(om, wx) + 2.0 * np.cross(om, ut) + utt) @ R.T
+            A = a0 + (_cross(al, x) + _cross(om, wx) + 2.0 * _cross(om, ut) + utt) @ R.T
         return V, A
 
     def momentum_rate(self, mbs) -> np.ndarray:
