@@ -410,3 +410,50 @@ def test_spar_stiffens_beam_and_ffrf_alike():
     w = add_wing(mbs, cfg, 1, g, np.eye(4), [0.3, L], model="ffrf", gravity=False)
     mbs.Assemble()
     assert w.mass_kg == pytest.approx(wings.wing_mass_kg(cfg), rel=1e-9)
+
+
+def test_beam_tip_deflection_and_twist_vs_beam_theory():
+    """Beam wing, static tip loads at the tip station: a normal force P at mid-chord (equal halves
+    at LE and TE) gives tip deflection P L^3/(3 EI) + P L/(k G A) (1 %) and no twist; a couple
+    (+Q at the LE, -Q at the TE: nose-up moment Q c) gives twist Q c L / GJ (1 %) and no
+    deflection of the mid-chord point."""
+    s = wings.wing_section(CFG)
+    for case in ("bend", "twist"):
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        g = mbs.AddObject(ii.ObjectGround())
+        w = add_wing(mbs, CFG, 1, g, np.eye(4), [L], model="beam", gravity=False, beam_node="EP")
+        mbs.Assemble()
+        if case == "bend":
+            P = 0.02
+            w.apply_strip_loads(mbs, [[0, 0, P / 2]], [[0, 0, P / 2]])
+            _quiet_static(mbs)
+            assert w.tip_deflection_m(mbs) == pytest.approx(P * L ** 3 / (3 * s.ei_flap) + P * L / s.ga, rel=0.01)
+            assert abs(w.tip_twist_deg(mbs)) < 1e-6
+        else:
+            Q = 0.02
+            w.apply_strip_loads(mbs, [[0, 0, Q]], [[0, 0, -Q]])
+            _quiet_static(mbs)
+            assert w.tip_twist_deg(mbs) == pytest.approx(math.degrees(Q * C * L / s.gj), rel=0.01)
+            assert abs(w.tip_deflection_m(mbs)) < 1e-9
+
+
+def test_ffrf_tip_outputs_signs_and_size():
+    """ffrf wing, same tip loads: mid-chord tip load -> deflection within 6 % of beam theory and
+    smaller than it (the plate is stiffer by its anticlastic restraint, ~4 %); nose-up couple ->
+    positive twist, smaller than St-Venant's Q c L / GJ by the root-restraint ratio (0.7..0.95)."""
+    s = wings.wing_section(CFG)
+    out = {}
+    for case, (fl, ft) in {"bend": ([[0, 0, 0.01]], [[0, 0, 0.01]]), "twist": ([[0, 0, 0.02]], [[0, 0, -0.02]])}.items():
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        g = mbs.AddObject(ii.ObjectGround())
+        w = add_wing(mbs, CFG, 1, g, np.eye(4), [L], model="ffrf", gravity=False)
+        mbs.Assemble()
+        w.apply_strip_loads(mbs, fl, ft)
+        _quiet_static(mbs)
+        out[case] = (w.tip_deflection_m(mbs), w.tip_twist_deg(mbs))
+    d_beam = 0.02 * L ** 3 / (3 * s.ei_flap)
+    assert 0.94 * d_beam < out["bend"][0] < d_beam
+    tw = math.degrees(0.02 * C * L / s.gj)
+    assert 0.7 * tw < out["twist"][1] < 0.95 * tw
