@@ -319,7 +319,6 @@ class RigidWing(WingModel):
     model = "rigid"
 
     def build(self, mbs, root_body, root_local_HT, gravity):
-        exu = _exu()
         import exudyn.itemInterface as ii
         from exudyn import rigidBodyUtilities as rbu
 
@@ -644,11 +643,8 @@ class FFRFWing(WingModel):
     model = "ffrf"
 
     def build(self, mbs, root_body, root_local_HT, gravity):
-        exu = _exu()
         import exudyn.itemInterface as ii
         from exudyn.FEM import FEMinterface, HCBstaticModeSelection
-
-        from . import plate_fe
 
         cfg = self.cfg
         fe = build_plate_model(cfg)
@@ -715,7 +711,6 @@ class FFRFWing(WingModel):
                                                                          weightingFactors=[1.0])) for k in self._edge]
         self.node_loads = [mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0]))
                            for m in self.node_markers]
-        del plate_fe
 
     def _frame(self, mbs, acc=True):
         exu = _exu()
