@@ -305,8 +305,10 @@ def test_with_engineer_b_wing_models(model):
         pytest.skip(f"exuflap.rig.wings has no '{model}' model yet")
     over = {"structure__model": model, "standin": False}
     if model != "rigid":
+        # The beam's stiff axial coordinates put Newton's round-off floor near 1e-7 relative
+        # (exudyn-notes §4): 1e-8 stalls there, so the beam runs at the default 1e-6.
         over.update(structure__gravity_m_s2=0.0, structure__damping_ratio=0.0, solver__cycles=1.0,
-                    solver__relative_tolerance=1e-8)
+                    solver__relative_tolerance=1e-6 if model == "beam" else 1e-8)
     standin = over.pop("standin")
     c, _ = run(standin=standin, **over)
     scale = np.abs(c["inertial_vertical_N"]).max()

@@ -64,7 +64,7 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
     ti.generalizedAlpha.computeInitialAccelerations = True
     ti.newton.useModifiedNewton = s.newton == "modified"
     ti.newton.relativeTolerance = s.relative_tolerance
-    ti.newton.absoluteTolerance = s.relative_tolerance * 1e-2
+    ti.newton.absoluteTolerance = s.relative_tolerance   # a zero initial residual (no gravity, no aero) is round-off only
     ti.adaptiveStep = False
     if coupling is not None:
         # Discontinuous iterations: the paper's sub-iterations (iterative coupling, tolerance on
