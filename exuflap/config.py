@@ -64,12 +64,14 @@ class WingAero:
 
 @dataclass(frozen=True)
 class Plate:
-    """Uniform isotropic plate of the wing skin."""
+    """Uniform plate of the wing skin (isotropic unless shear_modulus_pa is given)."""
 
     thickness_m: float = _f(0.006, gt=0.0)
     youngs_modulus_pa: float = _f(2.8e9, gt=0.0, doc="equivalent isotropic modulus (wings/rect-ar558.toml explains the choice)")
     poisson_ratio: float = _f(0.3, ge=0.0, lt=0.5)
     density_kg_m3: float = _f(160.0, gt=0.0)
+    shear_modulus_pa: typing.Optional[float] = _f(
+        None, gt=0.0, doc="twisting / in-plane shear modulus; default isotropic E/(2(1+nu))")
 
 
 @dataclass(frozen=True)

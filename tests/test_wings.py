@@ -457,3 +457,29 @@ def test_ffrf_tip_outputs_signs_and_size():
     assert 0.94 * d_beam < out["bend"][0] < d_beam
     tw = math.degrees(0.02 * C * L / s.gj)
     assert 0.7 * tw < out["twist"][1] < 0.95 * tw
+
+
+def test_plate_shear_modulus_sets_torsion_only():
+    """``wing.structure.plate.shear_modulus_pa``: the isotropic value E/(2(1+nu)) changes nothing;
+    balsa's 0.15 GPa lowers torsion as St-Venant's sqrt(G) (beam, within 1 %) and leaves bending
+    within 1 %; the clamped plate's root restraint then stiffens torsion more than for the
+    isotropic plate (ffrf/beam torsion ratio 1.11 isotropic, larger for low G)."""
+    import math
+    from exuflap.rig.wings import clamped_frequencies
+
+    def freqs(model, g=None):
+        cfg = RunConfig() if g is None else RunConfig().with_overrides(
+            {"wing.structure.plate.shear_modulus_pa": g})
+        return {d["mode"]: d["hz"] for d in clamped_frequencies(cfg, model, 4)}
+
+    p = RunConfig().wing.structure.plate
+    g_iso = p.youngs_modulus_pa / (2 * (1 + p.poisson_ratio))
+    for model in ("beam", "ffrf"):
+        assert freqs(model, g_iso) == pytest.approx(freqs(model), rel=1e-9), f"{model}: isotropic G changes nothing"
+    iso_b, soft_b = freqs("beam"), freqs("beam", 0.15e9)
+    assert soft_b["torsion 1"] == pytest.approx(iso_b["torsion 1"] * math.sqrt(0.15e9 / g_iso), rel=0.01)
+    assert soft_b["bending 1"] == pytest.approx(iso_b["bending 1"], rel=0.01)
+    iso_f, soft_f = freqs("ffrf"), freqs("ffrf", 0.15e9)
+    assert soft_f["bending 1"] == pytest.approx(iso_f["bending 1"], rel=0.01)
+    r_iso, r_soft = iso_f["torsion 1"] / iso_b["torsion 1"], soft_f["torsion 1"] / soft_b["torsion 1"]
+    assert 1.05 < r_iso < 1.2 and r_soft > r_iso, f"root restraint ratio iso {r_iso:.3f}, soft {r_soft:.3f}"

@@ -99,15 +99,18 @@ def _hermite(xi, h):
 _CORNERS = ((0, 0), (1, 0), (1, 1), (0, 1))
 
 
-def bfs_element(a: float, b: float, d: float, nu: float, rho_t: float):
+def bfs_element(a: float, b: float, d: float, nu: float, rho_t: float, d66=None):
     """BFS plate bending rectangle a (x) by b (y): (K 16x16, M 16x16).
 
     DOFs per node (w, w_x, w_y, w_xy), nodes in ``PlateMesh.elements`` order. Kirchhoff
     energy U = 1/2 int k^T D k dA, k = (w_xx, w_yy, 2 w_xy), D = d [[1,nu,0],[nu,1,0],[0,0,(1-nu)/2]];
     consistent mass rho t int N N^T dA (translational inertia only; thin plate). 4x4 Gauss is
-    exact for both (bicubic shape functions).
+    exact for both (bicubic shape functions). ``d66``: twisting rigidity G t^3/12 of a plate whose
+    shear modulus is not E/(2(1+nu)) (balsa); default the isotropic d (1-nu)/2.
     """
     Dm = d * np.array([[1, nu, 0], [nu, 1, 0], [0, 0, (1 - nu) / 2]])
+    if d66 is not None:
+        Dm[2, 2] = d66
     K = np.zeros((16, 16))
     M = np.zeros((16, 16))
     pts, wts = (_G4[0] + 1) / 2, _G4[1] / 2
@@ -134,13 +137,16 @@ def bfs_element(a: float, b: float, d: float, nu: float, rho_t: float):
     return K, M
 
 
-def membrane_element(a: float, b: float, e: float, nu: float, t: float, rho: float):
+def membrane_element(a: float, b: float, e: float, nu: float, t: float, rho: float, g=None):
     """QM6 membrane rectangle a by b: (K 8x8, M 8x8), DOFs (u, v) per node.
 
     Bilinear Q4 plus incompatible modes (1 - xi^2), (1 - eta^2) in u and v (Wilson-Taylor),
-    condensed statically per element; plane stress; consistent bilinear mass.
+    condensed statically per element; plane stress; consistent bilinear mass. ``g``: in-plane
+    shear modulus if not the isotropic E/(2(1+nu)).
     """
     C = e / (1 - nu ** 2) * np.array([[1, nu, 0], [nu, 1, 0], [0, 0, (1 - nu) / 2]])
+    if g is not None:
+        C[2, 2] = g
     sx = np.array([-1, 1, 1, -1.0])
     sy = np.array([-1, -1, 1, 1.0])
     K = np.zeros((12, 12))
@@ -200,14 +206,16 @@ def _scatter(rows, cols, vals, n):
     return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
 
 
-def assemble(mesh: PlateMesh, *, e: float, nu: float, t: float, rho: float, spar=None):
+def assemble(mesh: PlateMesh, *, e: float, nu: float, t: float, rho: float, spar=None, g=None):
     """Global (K, M) of the free plate, sparse, DOF order per node [u, v, w, w_x, w_y, w_xy].
 
-    ``spar``: None or a dict with ``ei, gj, ea, mass_per_length`` of the LE spar.
+    ``spar``: None or a dict with ``ei, gj, ea, mass_per_length`` of the LE spar. ``g``: shear
+    modulus (twisting and in-plane shear) when it is not the isotropic E/(2(1+nu)).
     """
     a, b = mesh.chord / mesh.n_chord, mesh.span / mesh.n_span
-    kb, mb = bfs_element(a, b, e * t ** 3 / (12 * (1 - nu ** 2)), nu, rho * t)
-    km, mm = membrane_element(a, b, e, nu, t, rho)
+    kb, mb = bfs_element(a, b, e * t ** 3 / (12 * (1 - nu ** 2)), nu, rho * t,
+                         d66=None if g is None else g * t ** 3 / 12)
+    km, mm = membrane_element(a, b, e, nu, t, rho, g=g)
     el = mesh.elements
     n = mesh.n_nodes * DOF_PER_NODE
     # element DOF maps

@@ -103,6 +103,14 @@ class WingSection:
         return self.j_flap + self.j_edge
 
 
+def plate_shear_modulus(plate) -> float:
+    """The plate's shear modulus: ``shear_modulus_pa`` if given (balsa: far below E/(2(1+nu))),
+    else the isotropic E/(2(1+nu))."""
+    if plate.shear_modulus_pa is not None:
+        return plate.shear_modulus_pa
+    return plate.youngs_modulus_pa / (2.0 * (1.0 + plate.poisson_ratio))
+
+
 def wing_section(cfg: RunConfig) -> WingSection:
     """Section properties (exudyn-notes 1; St-Venant GJ of a thin strip, Roark Table 10.7)."""
     w = cfg.wing
@@ -110,7 +118,7 @@ def wing_section(cfg: RunConfig) -> WingSection:
     sp = w.structure.spar
     c, t = w.chord_m, p.thickness_m
     e, nu, rho = p.youngs_modulus_pa, p.poisson_ratio, p.density_kg_m3
-    g = e / (2.0 * (1.0 + nu))
+    g = plate_shear_modulus(p)
     m_p = rho * c * t
     # Thin rectangle: J = c t^3/3 (1 - 0.63 t/c); flapwise I = c t^3/12; edgewise I = t c^3/12.
     ea, ga = e * c * t, (5.0 / 6.0) * g * c * t
@@ -845,7 +853,7 @@ def build_plate_model(cfg: RunConfig, *, n_span=None, n_chord=None):
         spar = {"ei": s.youngs_modulus_pa * i_s, "gj": s.shear_modulus_pa * 2 * i_s, "ea": s.youngs_modulus_pa * a_s,
                 "mass_per_length": s.density_kg_m3 * a_s}
     K, M = plate_fe.assemble(mesh, e=p.youngs_modulus_pa, nu=p.poisson_ratio, t=p.thickness_m,
-                             rho=p.density_kg_m3, spar=spar)
+                             rho=p.density_kg_m3, spar=spar, g=p.shear_modulus_pa)
     return {"mesh": mesh, "K": K, "M": M, "condensed": plate_fe.condense(mesh, K, M, clamp_root=True)}
 
 
