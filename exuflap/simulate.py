@@ -10,6 +10,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from .aero_config import options_record
 from .config import RunConfig
 
@@ -27,7 +29,14 @@ def simulate_columns(cfg: RunConfig) -> dict:
         from .coupling import StripCoupling
 
         coupling = StripCoupling(cfg)
-    return simulate_rig(cfg, coupling)
+    cols = simulate_rig(cfg, coupling)
+    if coupling is None:
+        # Wind off: the aerodynamic columns of interface.md exist and are zero (no strips
+        # are evaluated, so none is in any regime).
+        zero = np.zeros_like(cols["time_s"])
+        for key in ("CL", "CT", "attached_fraction", "dynamic_stall_fraction", "separated_fraction"):
+            cols.setdefault(key, zero.copy())
+    return cols
 
 
 def run(cfg: RunConfig, out_dir=None, *, plots=None):
