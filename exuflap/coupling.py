@@ -26,6 +26,7 @@ from .aero import kinematics, strips
 from .aero.geometry import strip_layout
 from .aero.lag import FilterState
 from .aero_config import aero_inputs_from_config, theta_bar_from_config
+from .rig.wings import section_states
 
 
 class StripCoupling:
@@ -46,6 +47,8 @@ class StripCoupling:
         self._el_prev = None
         self._el_ref = None
         self._hold = None
+        self._sw_prev = self._sw_cur = None   # switch angles of the last two accepted steps
+        self.predict_regimes = True
 
     # -- set-up ---------------------------------------------------------------------------
     def strip_stations(self):
@@ -55,8 +58,9 @@ class StripCoupling:
     def attach(self, mbs, rig, cfg=None):
         self.wings = list(rig.wings)
         nw = len(self.wings)
-        self.chord = np.tile(self.chord1, nw)
-        self.widths = np.tile(self.width, nw)
+        self.chord = np.tile(np.asarray(self.chord1, float), nw)
+        self.widths = np.tile(np.asarray(self.width, float), nw)
+        self._checked = False
         self.slices = [slice(i * len(self.width), (i + 1) * len(self.width)) for i in range(nw)]
         # Half rig: one wing stands for two (mirror symmetry) in lift and thrust.
         self.mirror_factor = 2.0 if nw == 1 else 1.0
@@ -79,23 +83,30 @@ class StripCoupling:
     def _states(self, mbs):
         return [w.section_state(mbs) for w in self.wings]
 
+    def _state(self, mbs):
+        # all strips of all wings in one SectionState (plate wings read in one vectorized pass)
+        return section_states(self.wings, mbs)
+
     def evaluate(self, mbs, t, hold=None):
         """Evaluate all strips from the current (trial) state and apply the loads.
 
         ``hold``: regime-test angles of an earlier evaluation to keep the strips' regimes.
         """
-        sts = self._states(mbs)
-        cat = lambda name: np.concatenate([getattr(s, name) for s in sts])  # noqa: E731
-        e_c, e_n = cat("e_c"), cat("e_n")
+        st = self._state(mbs)
+        e_c, e_n = st.e_c, st.e_n
+        # Inputs are checked on the first evaluation (attach, t = 0); the residual loop then
+        # skips the kernel's argument checks (same arrays, same shapes every call).
+        check = not self._checked
         kin = kinematics.section_kinematics(
-            self.air_velocity, cat("v_le"), cat("a_le"), e_c, e_n, cat("theta_dot"), cat("theta_ddot"))
+            self.air_velocity, st.v_le, st.a_le, e_c, e_n, st.theta_dot, st.theta_ddot, validate=check)
         lag_state = None
         if self.options.lag == "filter" and self._lag is not None:
             lag_state = FilterState(self._lag.y, self._lag.alpha, t - self._t_accepted)
         loads = strips.evaluate(
             kin, self.chord, self.widths, self.cfg.flow.speed_m_s, self.cfg.flow.density_kg_m3,
             self.cfg.flow.viscosity_pa_s, self.cfg.wing.aspect_ratio, self.cfg.motion.frequency_hz,
-            self.theta_bar, self.params, self.options, lag_state=lag_state, hold=hold)
+            self.theta_bar, self.params, self.options, lag_state=lag_state, hold=hold, validate=check)
+        self._checked = True
         f_le, f_te = strips.loads_to_point_forces(loads, self.chord, e_c, e_n)
         for w, s in zip(self.wings, self.slices):
             w.apply_strip_loads(mbs, f_le[s], f_te[s])
@@ -110,7 +121,12 @@ class StripCoupling:
         # converge (the load is discontinuous there). The first solve of a step takes the
         # regimes of the predictor state; _post_newton_implicit checks them at the solution.
         if (newton_it == 0 and discontinuous_it == 0) or self._hold is None:
-            self._hold = self.evaluate(mbs, t).switch
+            pred = self._predicted_switch() if self.predict_regimes else None
+            if pred is None:
+                self._hold = self.evaluate(mbs, t).switch
+            else:
+                self._hold = pred
+                self.evaluate(mbs, t, hold=pred)
         else:
             self.evaluate(mbs, t, hold=self._hold)
 
@@ -154,10 +170,21 @@ class StripCoupling:
             out.append((np.concatenate([st.p_le, st.p_te]) - p_r) @ R_r)
         return np.concatenate(out).ravel()
 
+    def _predicted_switch(self):
+        # Regimes for the first Newton solve of a step from the switch angles of the last two
+        # accepted steps, extrapolated linearly to the new step (fixed step size): closer to
+        # the converged state than Exudyn's predictor state, so fewer steps need the re-solve
+        # of _post_newton_implicit. Only the first guess changes; the accepted step still
+        # carries the regimes of its own converged state.
+        if self._sw_prev is None or self._sw_cur is None:
+            return None
+        return tuple(None if c is None else 2.0 * c - p for c, p in zip(self._sw_cur, self._sw_prev))
+
     # -- per accepted step ----------------------------------------------------------------
     def commit(self, t):
         """Advance the filter states to the accepted step at time ``t``."""
         loads, _, t_eval = self._last
+        self._sw_prev, self._sw_cur = self._sw_cur, loads.switch
         if self.options.lag == "filter":
             self._lag = FilterState(np.array(loads.lag_y), np.array(loads.alpha_tot), 0.0)
         # Explicit coupling evaluates at the start of a step: the memory belongs to that time.

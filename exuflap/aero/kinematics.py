@@ -35,7 +35,8 @@ def _rowdot(a, b):
     return np.einsum("ij,ij->i", a, b)
 
 
-def section_kinematics(air_velocity, v_le, a_le, e_c, e_n, theta_dot, theta_ddot) -> StripKinematics:
+def section_kinematics(air_velocity, v_le, a_le, e_c, e_n, theta_dot, theta_ddot,
+                       validate=True) -> StripKinematics:
     """Section-frame kinematics (mst-spec 2.1).
 
     air_velocity (3,)  air velocity relative to ground (U e_x in the tunnel)
@@ -45,7 +46,16 @@ def section_kinematics(air_velocity, v_le, a_le, e_c, e_n, theta_dot, theta_ddot
 
     v_rel = U - v_LE;  V_x = v_rel . e_c;  v_n,LE = v_rel . e_n;
     d/dt v_n,LE = -a_LE . e_n + theta_dot V_x  (d e_n/dt = theta_dot e_c in the section plane).
+
+    ``validate=False`` skips conversions and shape checks (the coupling's residual loop, whose
+    inputs are (n, 3) / (n,) float arrays by construction).
     """
+    if not validate:
+        v_rel = air_velocity - v_le
+        V_x = _rowdot(v_rel, e_c)
+        return StripKinematics(V_x=V_x, v_n_le=_rowdot(v_rel, e_n),
+                               v_n_le_dot=theta_dot * V_x - _rowdot(a_le, e_n),
+                               theta_dot=theta_dot, theta_ddot=theta_ddot)
     air = np.asarray(air_velocity, dtype=float).reshape(3)
     v_le = np.atleast_2d(np.asarray(v_le, dtype=float))
     a_le = np.atleast_2d(np.asarray(a_le, dtype=float))

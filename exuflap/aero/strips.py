@@ -90,7 +90,7 @@ def _window(x, lo, hi, blend):
 
 def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, aspect_ratio,
              frequency_hz, theta_bar, params: AeroParams, options: AeroOptions,
-             lag_state=None, hold=None) -> StripLoads:
+             lag_state=None, hold=None, validate=True) -> StripLoads:
     """Loads of all strips (both wings) at one instant.
 
     kin           StripKinematics (section frame, mst-spec 2.1)
@@ -110,7 +110,26 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
                   switch that flips between iterates (a strip at its stall limit) would
                   otherwise keep Newton from converging; the regimes still follow the motion
                   step by step.
+    validate      False skips the argument checks (types, shapes, signs): for a caller that
+                  checked its fixed inputs once and calls this in a solver's residual loop
+                  (chord and width must then be (n,) float arrays, theta_bar scalar or (n,)).
     """
+    if validate:
+        _check_inputs(kin, chord, width, speed_m_s, density, viscosity, aspect_ratio,
+                      frequency_hz, theta_bar, params, options)
+        n = kin.n
+        c = _as_strip_array("chord", chord, n)
+        dy = _as_strip_array("width", width, n)
+        tb = np.asarray(theta_bar, dtype=float)
+    else:
+        n = kin.n
+        c, dy, tb = chord, width, theta_bar
+    return _evaluate(kin, c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency_hz, tb,
+                     params, options, lag_state, hold, n)
+
+
+def _check_inputs(kin, chord, width, speed_m_s, density, viscosity, aspect_ratio,
+                  frequency_hz, theta_bar, params, options):
     if not isinstance(kin, StripKinematics):
         raise TypeError("strips.evaluate: kin must be a StripKinematics")
     if not isinstance(params, AeroParams) or not isinstance(options, AeroOptions):
@@ -133,6 +152,9 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
     if tb.ndim != 0 and tb.shape != (n,):
         raise ValueError(f"strips.evaluate: theta_bar must be a scalar or have shape ({n},), got {tb.shape}")
 
+
+def _evaluate(kin, c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency_hz, tb,
+              params, options, lag_state, hold, n) -> StripLoads:
     U = float(speed_m_s)
     rho = float(density)
     inv_U = 1.0 / U

@@ -715,10 +715,28 @@ class FFRFWing(WingModel):
         W[2 * n + r, ne + k], W[2 * n + r, ne + k + 1] = -1.0, 1.0
         self._W = W
         self._W_le_T, self._W_te_T = W[:n].T.copy(), W[n:2 * n].T.copy()
-        self.node_markers = [mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=self.body, meshNodeNumbers=[int(k)],
-                                                                         weightingFactors=[1.0])) for k in self._edge]
-        self.node_loads = [mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0]))
-                           for m in self.node_markers]
+        # The strip rows of W applied to the mode shapes once, here: the strip points (and span
+        # tangents) in the floating frame are then x_s + Psi_s q, so a residual needs one matrix
+        # product Psi_s @ [q, q_t, q_tt] instead of interpolating every edge node's motion.
+        nm = self.Psi.shape[1]
+        self._x_s = W @ self._x_edge                                           # (3n, 3)
+        self._Psi_s = np.einsum("re,ecm->rcm", W, self._Psi_edge).reshape(-1, nm)   # (9n, nm)
+        self._w_sum = W.sum(1)[:, None]          # 1 for point rows, 0 for tangent rows
+        # Strip loads as generalized forces of the wing's own coordinates (virtual work of the
+        # point forces f_i at the strip points x_i = x_s,i + Psi_s,i q of the floating frame):
+        # resultant force on the frame node, moment sum (R x_i) x f_i about its origin, and
+        # modal forces Q = sum Psi_s,i^T R^T f_i -- exactly what per-node point loads
+        # (MarkerSuperElementPosition) would add, in 3 updates per residual instead of one per
+        # edge node. The modal forces enter through the force vector of an ObjectGenericODE2
+        # without matrices on the modal node.
+        self.load_frame_force = mbs.AddLoad(ii.LoadForceVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
+        self.load_frame_torque = mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
+        z = np.zeros((nm, nm))
+        self.modal_force_object = mbs.AddObject(ii.ObjectGenericODE2(
+            nodeNumbers=[self.node_modal], massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
+            forceVector=np.zeros(nm)))
+        self._Psi_pts = self._Psi_s[:6 * n]      # (2n*3, nm): LE then TE point rows
+        self._x_pts = self._x_s[:2 * n]
 
     def _frame(self, mbs, acc=True):
         exu = _exu()
@@ -764,34 +782,48 @@ class FFRFWing(WingModel):
             A = a0 + (_cross(al, x) + _cross(om, wx) + 2.0 * _cross(om, ut) + utt) @ R.T
         return P, V, A
 
+    def _strip_kin(self, mbs):
+        """[P, V, A] (3n, 9) of the strip rows of W (LE points, TE points, span tangents), global.
+
+        Same values as ``W @ [P, V, A]`` of the edge nodes (``_edge_kin``), by linearity: local
+        x = x_s + Psi_s q, u_t = Psi_s q_t, u_tt = Psi_s q_tt, then with S(w) v = w x v
+        P = p0 + R x,  V = v0 + R (S(om) x + u_t),
+        A = a0 + R ((S(al) + S(om)^2) x + 2 S(om) u_t + u_tt)   (om, al: frame-local),
+        written as one (3n, 9) @ (9, 9) product; p0, v0, a0 enter the point rows only
+        (tangent rows have weights summing to 0).
+        """
+        p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, True)
+        U = self._Psi_s @ np.column_stack([q, qt, qtt])        # (9n, 3): [point*comp, which]
+        X = U.reshape(-1, 3, 3).transpose(0, 2, 1).reshape(-1, 9)   # (3n, [x, u_t, u_tt])
+        X[:, 0:3] += self._x_s
+        Sw, Sa = _skew(om), _skew(al)
+        RSw = R @ Sw
+        B = np.zeros((9, 9))
+        B[0:3, 0:3] = B[3:6, 3:6] = B[6:9, 6:9] = R.T
+        B[0:3, 3:6] = RSw.T
+        B[0:3, 6:9] = (R @ (Sa + Sw @ Sw)).T
+        B[3:6, 6:9] = 2.0 * RSw.T
+        out = X @ B
+        out += self._w_sum * np.concatenate([p0, v0, a0])[None, :]
+        return out
+
     def section_state(self, mbs) -> SectionState:
-        P, V, A = self._edge_kin(mbs)
-        n = self.n
-        X = self._W @ np.hstack([P, V, A])  # (3n, 9): one product for all interpolations
-        p_le, v_le, a_le = X[:n, 0:3], X[:n, 3:6], X[:n, 6:9]
-        p_te, v_te, a_te = X[n:2 * n, 0:3], X[n:2 * n, 3:6], X[n:2 * n, 6:9]
-        tan, tan_t = X[2 * n:, 0:3], X[2 * n:, 3:6]
-        d = p_te - p_le
-        c = np.linalg.norm(d, axis=1)
-        e_c = d / c[:, None]
-        dv = v_te - v_le
-        ec_t = (dv - e_c * np.sum(e_c * dv, 1)[:, None]) / c[:, None]
-        nr = self.side * _cross(e_c, tan)
-        nr_t = self.side * (_cross(ec_t, tan) + _cross(e_c, tan_t))
-        nn = np.linalg.norm(nr, axis=1)
-        e_n = nr / nn[:, None]
-        en_t = (nr_t - e_n * np.sum(e_n * nr_t, 1)[:, None]) / nn[:, None]
-        theta_dot = -np.sum(dv * e_n, 1) / c
-        # d/dt of theta_dot (with the chord-length rate neglected: the chord is nearly inextensible)
-        theta_ddot = -(np.sum((a_te - a_le) * e_n, 1) + np.sum(dv * en_t, 1)) / c
-        return SectionState(p_le=p_le, v_le=v_le, a_le=a_le, e_c=e_c, e_n=e_n, theta_dot=theta_dot,
-                            theta_ddot=theta_ddot, p_te=p_te, v_te=v_te, a_te=a_te)
+        return _sections_from_rows([self._strip_kin(mbs)], [self.side])
 
     def apply_strip_loads(self, mbs, f_le, f_te):
         f_le, f_te = self._check_loads(f_le, f_te)
-        NF = self._W_le_T @ f_le + self._W_te_T @ f_te  # transposed interpolation (virtual work)
-        for ld, f in zip(self.node_loads, NF):
-            mbs.SetLoadParameter(ld, "loadVector", f)
+        ot = _exu().OutputVariableType
+        R = np.asarray(mbs.GetNodeOutput(self.node_rigid, ot.RotationMatrix)).reshape(3, 3)
+        q = np.asarray(mbs.GetNodeOutput(self.node_modal, ot.Coordinates))
+        # strip points in the frame (current deformation), the forces in frame axes
+        x = self._x_pts + (self._Psi_pts @ q).reshape(-1, 3)
+        f = np.concatenate([f_le, f_te])
+        f_loc = f @ R                                   # R^T f_i, row-wise
+        C = x.T @ f_loc                                 # sum_i x_i f_i^T: its skew part is sum x_i x f_i
+        m_loc = np.array([C[1, 2] - C[2, 1], C[2, 0] - C[0, 2], C[0, 1] - C[1, 0]])
+        mbs.SetLoadParameter(self.load_frame_force, "loadVector", f.sum(0))
+        mbs.SetLoadParameter(self.load_frame_torque, "loadVector", R @ m_loc)
+        mbs.SetObjectParameter(self.modal_force_object, "forceVector", f_loc.ravel() @ self._Psi_pts)
 
     def _tip_local(self, mbs):
         exu = _exu()
@@ -831,6 +863,67 @@ class FFRFWing(WingModel):
     def kinetic_energy(self, mbs) -> float:
         V, _ = self._all_kin(mbs, False)
         return 0.5 * float(np.sum(V * (self.M_w @ V)))
+
+
+def _rowdot(a, b):
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _sections_from_rows(rows, sides) -> SectionState:
+    """Section states of one or more plate wings from their strip rows (``FFRFWing._strip_kin``).
+
+    ``rows``: list of (3n_i, 9) arrays [P, V, A] of the LE points, TE points and span tangents
+    (LE + TE line differences) of wing i; ``sides``: the wings' sides. Strips come out in wing
+    order. Section frame (DESIGN.md): e_c along TE - LE; e_n = side * (e_c x tangent),
+    normalised (up for both wings); pitch rate theta_dot = -(v_TE - v_LE) . e_n / c and its
+    rate with the chord-length rate neglected (the chord is nearly inextensible). Several
+    wings in one call: the same vectorized work for all strips at once.
+    """
+    ns = [len(X) // 3 for X in rows]
+    if len(rows) == 1:
+        X, n = rows[0], ns[0]
+        le, te, tn = X[:n], X[n:2 * n], X[2 * n:]
+        side = float(sides[0])
+    else:
+        le = np.concatenate([X[:n] for X, n in zip(rows, ns)])
+        te = np.concatenate([X[n:2 * n] for X, n in zip(rows, ns)])
+        tn = np.concatenate([X[2 * n:] for X, n in zip(rows, ns)])
+        side = np.repeat(np.asarray(sides, float), ns)[:, None]
+    p_le, v_le, a_le = le[:, 0:3], le[:, 3:6], le[:, 6:9]
+    p_te, v_te, a_te = te[:, 0:3], te[:, 3:6], te[:, 6:9]
+    tan, tan_t = tn[:, 0:3], tn[:, 3:6]
+    d = p_te - p_le
+    inv_c = 1.0 / np.sqrt(_rowdot(d, d))
+    e_c = d * inv_c[:, None]
+    dv = v_te - v_le
+    ec_t = (dv - e_c * _rowdot(e_c, dv)[:, None]) * inv_c[:, None]
+    m = len(d)
+    # e_c x tan, ec_t x tan and e_c x tan_t in one row-wise cross product
+    cr = _cross(np.concatenate([e_c, ec_t, e_c]), np.concatenate([tan, tan, tan_t]))
+    nr = side * cr[:m]
+    nr_t = side * (cr[m:2 * m] + cr[2 * m:])
+    inv_n = 1.0 / np.sqrt(_rowdot(nr, nr))
+    e_n = nr * inv_n[:, None]
+    en_t = (nr_t - e_n * _rowdot(e_n, nr_t)[:, None]) * inv_n[:, None]
+    theta_dot = -_rowdot(dv, e_n) * inv_c
+    theta_ddot = -(_rowdot(a_te - a_le, e_n) + _rowdot(dv, en_t)) * inv_c
+    return SectionState(p_le=p_le, v_le=v_le, a_le=a_le, e_c=e_c, e_n=e_n, theta_dot=theta_dot,
+                        theta_ddot=theta_ddot, p_te=p_te, v_te=v_te, a_te=a_te)
+
+
+def section_states(wings, mbs) -> SectionState:
+    """One SectionState for all strips of ``wings`` (in order), as the coupling needs them.
+
+    Plate (ffrf) wings are read together (:func:`_sections_from_rows`); other models per wing,
+    concatenated.
+    """
+    if wings and all(isinstance(w, FFRFWing) for w in wings):
+        return _sections_from_rows([w._strip_kin(mbs) for w in wings], [w.side for w in wings])
+    sts = [w.section_state(mbs) for w in wings]
+    if len(sts) == 1:
+        return sts[0]
+    return SectionState(**{k: np.concatenate([getattr(s, k) for s in sts])
+                           for k in SectionState.__dataclass_fields__})
 
 
 def sp_diag(v):
