@@ -124,8 +124,70 @@ def evaluate(kin: StripKinematics, chord, width, speed_m_s, density, viscosity, 
     else:
         n = kin.n
         c, dy, tb = chord, width, theta_bar
-    return _evaluate(kin, c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency_hz, tb,
-                     params, options, lag_state, hold, n)
+    k = _constants(c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency_hz, tb, params,
+                   options, reuse=not validate)
+    return _evaluate(kin, c, tb, k, params, options, lag_state, hold, n)
+
+
+_LAST_CONSTANTS = [None]
+
+
+def _constants(c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency_hz, tb, params,
+               options, reuse=False) -> dict:
+    """Everything of the kernel that depends on the strips' fixed inputs only (chord, width,
+    flow, aspect ratio, frequency, theta_bar, parameters), not on the motion.
+
+    ``reuse=True`` (the unchecked residual-loop path) keeps the last set while the same chord
+    and width arrays (identity) and the same scalars come again: a solver loop passes the same
+    arrays every call and must not modify them in place.
+    """
+    key = (id(c), id(dy), float(speed_m_s), float(density), float(viscosity), float(aspect_ratio),
+           float(frequency_hz), id(tb) if np.ndim(tb) else float(tb), id(params), id(options))
+    last = _LAST_CONSTANTS[0]
+    if reuse and last is not None and last["key"] == key and last["refs"][0] is c and last["refs"][1] is dy:
+        return last
+    U = float(speed_m_s)
+    rho = float(density)
+    inv_U = 1.0 / U
+    ar = float(aspect_ratio)
+    c1 = float(_lag.scherer_c1(ar))
+    c2 = float(_lag.scherer_c2(ar))
+    k = {"key": key, "refs": (c, dy, tb, params, options), "U": U, "rho": rho, "inv_U": inv_U, "ar": ar,
+         "fin": 1.0 / (1.0 + 2.0 / ar),            # AR/(2+AR), 1 for AR = inf
+         "c1": c1, "c2": c2,
+         "lin": tb - np.sin(tb)}                    # DeLaurier's U theta_bar vs U sin(theta_bar)
+    if options.lag == "fixed-k":
+        kk = (math.pi * frequency_hz * inv_U) * c   # reduced frequency omega c / (2U)
+        k2 = kk * kk
+        denom = 1.0 / (k2 + c2 * c2)
+        k["Fp"] = 1.0 - c1 * k2 * denom
+        Gk = -c1 * c2 * denom                       # G'/k, finite at k = 0
+        k["gk_c"] = (0.5 * inv_U) * c * Gk          # (c/2U) G'/k
+    else:
+        k["filter_rate"] = _lag.filter_rate(U, c, ar)
+    cdy = c * dy
+    c2dy = c * cdy
+    k["cdy"] = cdy
+    k["na_coef"] = (0.25 * rho * math.pi) * c2dy
+    k["ma_coef"] = -(rho * math.pi) * c2dy
+    k["ma_td"] = c / 16.0 * U
+    k["ma_tdd"] = c * c / 128.0
+    if options.friction == "constant":
+        cdf = params.cd_friction
+    else:
+        # DeLaurier's two-sided turbulent flat-plate value with the free-stream Reynolds number
+        # (mst-spec 3.2, "or U c / nu"): constant per strip, so no switch with the local flow.
+        re = np.maximum(rho * U * c / float(viscosity), 10.0)
+        cdf = 0.89 / np.log10(re) ** 2.58
+    k["df_coef"] = (0.5 * rho) * cdf
+    a0 = params.alpha0
+    if options.model == "mst-stall" and options.downwash == "w0":
+        k["w0"] = U * 2.0 * (a0 + tb) / (2.0 + ar) if math.isfinite(ar) else 0.0 * tb
+    k["qc4"] = 0.25 * c
+    k["qc2"] = 0.5 * c
+    if reuse:
+        _LAST_CONSTANTS[0] = k
+    return k
 
 
 def _check_inputs(kin, chord, width, speed_m_s, density, viscosity, aspect_ratio,
@@ -153,15 +215,8 @@ def _check_inputs(kin, chord, width, speed_m_s, density, viscosity, aspect_ratio
         raise ValueError(f"strips.evaluate: theta_bar must be a scalar or have shape ({n},), got {tb.shape}")
 
 
-def _evaluate(kin, c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency_hz, tb,
-              params, options, lag_state, hold, n) -> StripLoads:
-    U = float(speed_m_s)
-    rho = float(density)
-    inv_U = 1.0 / U
-    ar = float(aspect_ratio)
-    fin = 1.0 / (1.0 + 2.0 / ar)                  # AR/(2+AR), 1 for AR = inf
-    c1 = float(_lag.scherer_c1(ar))
-    c2 = float(_lag.scherer_c2(ar))
+def _evaluate(kin, c, tb, K, params, options, lag_state, hold, n) -> StripLoads:
+    U, rho, inv_U, ar, fin, c1 = K["U"], K["rho"], K["inv_U"], K["ar"], K["fin"], K["c1"]
     a0 = params.alpha0
 
     Vx = kin.V_x
@@ -171,26 +226,20 @@ def _evaluate(kin, c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency
     ctd = c * td                                   # c theta_dot, used by every angle
 
     # --- 3/4-chord total angle and wake lag (mst-spec 3.1, 5)
-    lin = tb - np.sin(tb)                          # DeLaurier's U theta_bar vs U sin(theta_bar)
-    alpha_tot = (vn + 0.75 * ctd) * inv_U + lin
+    alpha_tot = (vn + 0.75 * ctd) * inv_U + K["lin"]   # lin = theta_bar - sin(theta_bar)
     lag_y = None
     if options.lag == "fixed-k":
-        k = (math.pi * frequency_hz * inv_U) * c   # omega c / (2U)
-        k2 = k * k
-        c2s = c2 * c2
-        denom = 1.0 / (k2 + c2s)
-        Fp = 1.0 - c1 * k2 * denom
-        Gk = -c1 * c2 * denom                      # G'/k, finite at k = 0
+        # F'(k), (c/2U) G'(k)/k at k = omega c / 2U: constants of the run (_constants)
         alpha_dot = (kin.v_n_le_dot + 0.75 * c * tdd) * inv_U
         # F' alpha + (c/2U)(G'/k) alpha_dot + theta_bar, alpha = alpha_tot - theta_bar
-        lag_tot = Fp * (alpha_tot - tb) + (0.5 * inv_U) * c * Gk * alpha_dot + tb
+        lag_tot = K["Fp"] * (alpha_tot - tb) + K["gk_c"] * alpha_dot + tb
     else:
         if lag_state is None:
             y = alpha_tot                          # steady start (mst-spec 5)
         elif isinstance(lag_state, (_lag.FilterState, tuple)):
             y_n, a_n, dt = ((lag_state.y, lag_state.alpha, lag_state.dt)
                             if isinstance(lag_state, _lag.FilterState) else lag_state)
-            y = _lag.filter_step(y_n, a_n, alpha_tot, float(dt), _lag.filter_rate(U, c, ar))
+            y = _lag.filter_step(y_n, a_n, alpha_tot, float(dt), K["filter_rate"])
         else:
             y = _as_strip_array("lag_state", lag_state, n)
         lag_y = np.array(y, dtype=float, copy=True)
@@ -200,27 +249,21 @@ def _evaluate(kin, c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency
     # --- speeds and common factors
     w_n = U * alpha_eff - 0.5 * ctd                # normal flow at 1/4 chord (DeLaurier's V)
     V = np.sqrt(Vx * Vx + w_n * w_n)
-    cdy = c * dy
+    cdy = K["cdy"]
     q_c = (0.5 * rho * U) * V * cdy                # rho U V / 2 c dy
     cn_circ = TWO_PI * (alpha_eff + a0)
     suction_angle = alpha_eff - 0.25 * ctd * inv_U  # Eq. 4 / 15 bracket
     v2dot = kin.v_n_le_dot + 0.5 * c * tdd         # U alpha_dot_tot - c theta_ddot / 4
-    c2dy = c * cdy
-    n_a = (0.25 * rho * math.pi) * c2dy * v2dot    # Eq. 2, at mid-chord
-    m_a = -(rho * math.pi) * c2dy * (c / 16.0 * U * td + (c * c / 128.0) * tdd)   # mst-spec 3.5
-    if options.friction == "constant":
-        cdf = params.cd_friction
-    else:
-        # DeLaurier's two-sided turbulent flat-plate value with the free-stream Reynolds number
-        # (mst-spec 3.2, "or U c / nu"): constant per strip, so no switch with the local flow.
-        re = np.maximum(rho * U * c / float(viscosity), 10.0)
-        cdf = 0.89 / np.log10(re) ** 2.58
-    d_f = (0.5 * rho) * cdf * Vx * np.abs(Vx) * cdy  # Eq. 5; |V_x| keeps it a drag in reverse flow
+    n_a = K["na_coef"] * v2dot                     # Eq. 2, (rho pi c^2 dy / 4) at mid-chord
+    # mst-spec 3.5: -rho pi c^2 dy (c U theta_dot / 16 + c^2 theta_ddot / 128)
+    m_a = K["ma_coef"] * (K["ma_td"] * td + K["ma_tdd"] * tdd)
+    # Eq. 5 (rho/2 Cd_f c dy, Cd_f constant or DeLaurier's flat-plate value, _constants);
+    # |V_x| keeps it a drag in reverse flow
+    d_f = K["df_coef"] * Vx * np.abs(Vx) * cdy
 
     # --- gamma (Eq. 13)
     if options.model == "mst-stall" and options.downwash == "w0":
-        w0 = U * 2.0 * (a0 + tb) / (2.0 + ar) if math.isfinite(ar) else 0.0 * tb
-        num = vn - w0 + 0.25 * ctd
+        num = vn - K["w0"] + 0.25 * ctd
         hyp = np.sqrt(Vx * Vx + num * num)
     else:
         num = w_n
@@ -243,8 +286,8 @@ def _evaluate(kin, c, dy, speed_m_s, density, viscosity, aspect_ratio, frequency
         d_cam = (-TWO_PI * a0) * alpha_eff * cos_g * q_c             # Eq. 16
         stall_x = gamma                             # Eq. 17
     m_ac = params.cm_ac * q_c * c
-    qc4 = 0.25 * c
-    qc2 = 0.5 * c
+    qc4 = K["qc4"]
+    qc2 = K["qc2"]
     att_N = n_c + n_a
     att_F = t_s - d_cam - d_f
     att_M = m_ac + m_a - qc4 * n_c - qc2 * n_a

@@ -792,11 +792,20 @@ class FFRFWing(WingModel):
         written as one (3n, 9) @ (9, 9) product; p0, v0, a0 enter the point rows only
         (tangent rows have weights summing to 0).
         """
-        p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, True)
-        U = self._Psi_s @ np.column_stack([q, qt, qtt])        # (9n, 3): [point*comp, which]
+        ot = _exu().OutputVariableType
+        g, nr, nm = mbs.GetNodeOutput, self.node_rigid, self.node_modal
+        # frame: origin p0, v0, a0; rotation R; angular velocity / acceleration (global), and
+        # the modal coordinates with their rates -- 9 reads per wing and residual
+        p0, v0, a0 = g(nr, ot.Position), g(nr, ot.Velocity), g(nr, ot.Acceleration)
+        R = np.reshape(g(nr, ot.RotationMatrix), (3, 3))
+        # frame-local angular velocity; the angular acceleration is read global (EP nodes offer
+        # no local one) and turned with R^T, as _frame does
+        Sw = _skew(g(nr, ot.AngularVelocityLocal))
+        Sa = _skew(R.T @ g(nr, ot.AngularAcceleration))
+        Q = np.array([g(nm, ot.Coordinates), g(nm, ot.Coordinates_t), g(nm, ot.Coordinates_tt)]).T
+        U = self._Psi_s @ Q                                    # (9n, 3): [point*comp, which]
         X = U.reshape(-1, 3, 3).transpose(0, 2, 1).reshape(-1, 9)   # (3n, [x, u_t, u_tt])
         X[:, 0:3] += self._x_s
-        Sw, Sa = _skew(om), _skew(al)
         RSw = R @ Sw
         B = np.zeros((9, 9))
         B[0:3, 0:3] = B[3:6, 3:6] = B[6:9, 6:9] = R.T
