@@ -26,7 +26,7 @@ from .aero import kinematics, strips
 from .aero.geometry import strip_layout
 from .aero.lag import FilterState
 from .aero_config import aero_inputs_from_config, theta_bar_from_config
-from .rig.wings import section_states
+from .rig.wings import FFRFWing, _sections_from_rows, section_states
 
 
 class StripCoupling:
@@ -73,6 +73,13 @@ class StripCoupling:
         else:
             rig.add_pre_step(self._pre_step)
             rig.add_post_newton(self._post_newton_iterative)
+        self.aero_jacobian = (mode == "implicit" and nw > 0
+                              and all(hasattr(w, "set_aero_matrices") for w in self.wings))
+        # plate wings keep the state read of the residual for applying its loads
+        self._same_iterate = all(isinstance(w, FFRFWing) for w in self.wings)
+        self.aero_jacobian_every = int(getattr(self, "aero_jacobian_every", 4))
+        if self.aero_jacobian:
+            rig.add_post_step(self._update_aero_jacobian)
         # Loads at t = 0: steady start of the filter (y = alpha_tot) and the solver's first guess.
         self._lag = None
         self._el_ref = self._section_points_in_root(mbs)
@@ -109,7 +116,10 @@ class StripCoupling:
         self._checked = True
         f_le, f_te = strips.loads_to_point_forces(loads, self.chord, e_c, e_n)
         for w, s in zip(self.wings, self.slices):
-            w.apply_strip_loads(mbs, f_le[s], f_te[s])
+            if self._same_iterate:
+                w.apply_strip_loads(mbs, f_le[s], f_te[s], same_iterate=True)
+            else:
+                w.apply_strip_loads(mbs, f_le[s], f_te[s])
         total = (f_le + f_te).sum(axis=0) * self.mirror_factor
         self._last = (loads, total, t)
         return loads
@@ -179,6 +189,58 @@ class StripCoupling:
         if self._sw_prev is None or self._sw_cur is None:
             return None
         return tuple(None if c is None else 2.0 * c - p for c, p in zip(self._sw_cur, self._sw_prev))
+
+    def _update_aero_jacobian(self, mbs, t):
+        # Finite-difference derivatives of every wing's modal strip-load forces with respect to
+        # its modal accelerations and velocities, at the accepted state with its regimes held,
+        # for Newton's iteration matrix of the next step (FFRFWing.set_aero_matrices). One
+        # kernel call: copy j of all strips has mode j of every wing perturbed.
+        self._n_post = getattr(self, "_n_post", -1) + 1
+        if self._n_post % self.aero_jacobian_every:
+            return True
+        loads0 = self._last[0]
+        wings = self.wings
+        X = [w._strip_kin(mbs) for w in wings]
+        nm = wings[0]._Psi_s.shape[1]
+        dq = 1e-3
+        rows, sides = [], []
+        # [x, u_t, u_tt] blocks of the wing's (9, 9) map to [P, V, A] (FFRFWing._strip_kin):
+        # a change dq_j of q, q_t or q_tt moves the rows by Psi_j dq_j @ B[block]
+        # (the aerodynamic stiffness, d/dq, was tried and made no difference)
+        blocks = {"vel": slice(3, 6), "acc": slice(6, 9)}
+        for kind in ("base", "acc", "vel"):
+            for j in range(1 if kind == "base" else nm):
+                for w, Xw in zip(wings, X):
+                    if kind == "base":
+                        rows.append(Xw)
+                    else:
+                        rows.append(Xw + (w._Psi_s[:, j].reshape(-1, 3) * dq) @ w._last_B[blocks[kind]])
+                    sides.append(w.side)
+        st = _sections_from_rows(rows, sides)
+        ncp = 1 + 2 * nm
+        kin = kinematics.section_kinematics(self.air_velocity, st.v_le, st.a_le, st.e_c, st.e_n,
+                                            st.theta_dot, st.theta_ddot, validate=False)
+        hold = tuple(None if h is None else np.tile(h, ncp) for h in loads0.switch)
+        lag_state = None
+        if self.options.lag == "filter" and self._lag is not None:
+            lag_state = FilterState(np.tile(self._lag.y, ncp), np.tile(self._lag.alpha, ncp), t - self._t_accepted)
+        if getattr(self, "_chord_cp", None) is None or len(self._chord_cp) != ncp * len(self.chord):
+            self._chord_cp, self._widths_cp = np.tile(self.chord, ncp), np.tile(self.widths, ncp)
+        loads = strips.evaluate(
+            kin, self._chord_cp, self._widths_cp, self.cfg.flow.speed_m_s, self.cfg.flow.density_kg_m3,
+            self.cfg.flow.viscosity_pa_s, self.cfg.wing.aspect_ratio, self.cfg.motion.frequency_hz,
+            self.theta_bar, self.params, self.options, lag_state=lag_state, hold=hold, validate=False)
+        f_le, f_te = strips.loads_to_point_forces(loads, self._chord_cp, st.e_c, st.e_n)
+        n = len(self.width)
+        nw = len(wings)
+        f_le = f_le.reshape(ncp, nw, n, 3)
+        f_te = f_te.reshape(ncp, nw, n, 3)
+        for i, w in enumerate(wings):
+            Q = np.array([w.modal_force(f_le[c, i], f_te[c, i], w._last_R) for c in range(ncp)])
+            M = -(Q[1:1 + nm] - Q[0]).T / dq
+            D = -(Q[1 + nm:] - Q[0]).T / dq
+            w.set_aero_matrices(M, D)
+        return True
 
     # -- per accepted step ----------------------------------------------------------------
     def commit(self, t):

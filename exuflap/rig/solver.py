@@ -71,6 +71,11 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
         # the elastic deformation) or the implicit coupling's regime check (error 0 or 1e10).
         ti.discontinuous.iterationTolerance = s.iteration_tolerance
         ti.discontinuous.maxIterations = s.max_iterations
+        if getattr(coupling, "aero_jacobian", False):
+            # The coupling puts the strip loads' derivatives into the wings' modal mass and
+            # damping (StripCoupling._update_aero_jacobian); a Jacobian refreshed at each step
+            # start carries them (and the mechanism's current geometry) into modified Newton.
+            ti.newton.modifiedNewtonJacUpdatePerStep = True
     ss.solution.file.write = False
     ss.solution.sensors.writePeriod = end_time / n_steps
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse

@@ -732,11 +732,13 @@ class FFRFWing(WingModel):
         self.load_frame_force = mbs.AddLoad(ii.LoadForceVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
         self.load_frame_torque = mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
         z = np.zeros((nm, nm))
+        self._mbs = mbs
         self.modal_force_object = mbs.AddObject(ii.ObjectGenericODE2(
             nodeNumbers=[self.node_modal], massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
             forceVector=np.zeros(nm)))
         self._Psi_pts = self._Psi_s[:6 * n]      # (2n*3, nm): LE then TE point rows
         self._x_pts = self._x_s[:2 * n]
+        self._M_aero = self._D_aero = None
 
     def _frame(self, mbs, acc=True):
         exu = _exu()
@@ -803,11 +805,13 @@ class FFRFWing(WingModel):
         Sw = _skew(g(nr, ot.AngularVelocityLocal))
         Sa = _skew(R.T @ g(nr, ot.AngularAcceleration))
         Q = np.array([g(nm, ot.Coordinates), g(nm, ot.Coordinates_t), g(nm, ot.Coordinates_tt)]).T
+        self._read = (R, Q)       # this iterate's frame rotation and modal coordinates (apply_strip_loads)
         U = self._Psi_s @ Q                                    # (9n, 3): [point*comp, which]
         X = U.reshape(-1, 3, 3).transpose(0, 2, 1).reshape(-1, 9)   # (3n, [x, u_t, u_tt])
         X[:, 0:3] += self._x_s
         RSw = R @ Sw
         B = np.zeros((9, 9))
+        self._last_R, self._last_B = R, B          # for the coupling's modal load derivatives
         B[0:3, 0:3] = B[3:6, 3:6] = B[6:9, 6:9] = R.T
         B[0:3, 3:6] = RSw.T
         B[0:3, 6:9] = (R @ (Sa + Sw @ Sw)).T
@@ -819,11 +823,19 @@ class FFRFWing(WingModel):
     def section_state(self, mbs) -> SectionState:
         return _sections_from_rows([self._strip_kin(mbs)], [self.side])
 
-    def apply_strip_loads(self, mbs, f_le, f_te):
+    def apply_strip_loads(self, mbs, f_le, f_te, same_iterate=False):
+        """``same_iterate=True``: the state was read by section_state / section_states for this
+        same iterate (the coupling's residual): reuse that read instead of reading again."""
         f_le, f_te = self._check_loads(f_le, f_te)
-        ot = _exu().OutputVariableType
-        R = np.asarray(mbs.GetNodeOutput(self.node_rigid, ot.RotationMatrix)).reshape(3, 3)
-        q = np.asarray(mbs.GetNodeOutput(self.node_modal, ot.Coordinates))
+        if same_iterate:
+            R, Qr = self._read
+        else:
+            ot = _exu().OutputVariableType
+            g = mbs.GetNodeOutput
+            R = np.reshape(g(self.node_rigid, ot.RotationMatrix), (3, 3))
+            Qr = np.array([g(self.node_modal, ot.Coordinates), g(self.node_modal, ot.Coordinates_t),
+                           g(self.node_modal, ot.Coordinates_tt)]).T
+        q = Qr[:, 0]
         # strip points in the frame (current deformation), the forces in frame axes
         x = self._x_pts + (self._Psi_pts @ q).reshape(-1, 3)
         f = np.concatenate([f_le, f_te])
@@ -832,7 +844,33 @@ class FFRFWing(WingModel):
         m_loc = np.array([C[1, 2] - C[2, 1], C[2, 0] - C[0, 2], C[0, 1] - C[1, 0]])
         mbs.SetLoadParameter(self.load_frame_force, "loadVector", f.sum(0))
         mbs.SetLoadParameter(self.load_frame_torque, "loadVector", R @ m_loc)
-        mbs.SetObjectParameter(self.modal_force_object, "forceVector", f_loc.ravel() @ self._Psi_pts)
+        Q = f_loc.ravel() @ self._Psi_pts
+        if self._M_aero is not None:
+            # The aerodynamic load derivatives sit in the object's mass and damping matrices
+            # (set_aero_matrices) only for Newton's iteration matrix: the same terms at the
+            # current iterate go into the force vector, so the residual is unchanged.
+            Q = Q + self._M_aero @ Qr[:, 2] + self._D_aero @ Qr[:, 1]
+        mbs.SetObjectParameter(self.modal_force_object, "forceVector", Q)
+
+    def modal_force(self, f_le, f_te, R):
+        """Modal generalized forces sum Psi_s,i^T R^T f_i of strip point forces (frame rotation R)."""
+        return (np.concatenate([f_le, f_te]) @ R).ravel() @ self._Psi_pts
+
+    def set_aero_matrices(self, M, D):
+        """Put -dQ_aero/dq_tt and -dQ_aero/dq_t (modal, nm x nm) in Newton's iteration matrix.
+
+        They are the mass and damping matrices of the modal ObjectGenericODE2; apply_strip_loads
+        adds M q_tt + D q_t of the current iterate to its force vector, so they cancel in every
+        residual: the equations (and their solution) stay those of the structure loaded by the
+        strips; only the Newton matrix gains the aerodynamic load derivatives that Exudyn does
+        not compute for loads (apparent mass, lag, aerodynamic damping).
+        """
+        M = np.asarray(M, float)
+        D = np.asarray(D, float)
+        mbs = self._mbs
+        mbs.SetObjectParameter(self.modal_force_object, "massMatrix", M)
+        mbs.SetObjectParameter(self.modal_force_object, "dampingMatrix", D)
+        self._M_aero, self._D_aero = M, D
 
     def _tip_local(self, mbs):
         exu = _exu()
