@@ -1,0 +1,218 @@
+"""Benchmark: wall time per simulated flap cycle of the Exudyn rig, after start-up (issue 6).
+
+One JSON object per line (like benchmarks/aero_kernel.py):
+  {"benchmark": "rig_cycle", "variant": ..., "wall_s_per_cycle": ..., "ratio_to_reference": ...,
+   "realtime_factor": ..., "machine": ...}
+for the default case (``RunConfig()``: ffrf wings, crank-rocker, load cells, 20 strips per wing,
+implicit coupling, ``solver.step_s``) and the variants explicit / iterative coupling, beam wing,
+half rig and the prescribed rigid analysis (``structure.model = 'none'``, no Exudyn), then
+  {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder
+  {"benchmark": "rig_cycle_accuracy", ...}  mean load-cell forces of the default case against a
+                                             fine-step reference (the 1 % check)
+Per variant: ``--cycles`` cycles are simulated (the crank ramp takes ``rig.ramp_cycles``); the
+wall time is taken between the ends of cycle 1 and of the last cycle, from time stamps of the
+solver's accepted steps (``time.perf_counter``), so the model build and the start-up cycle are
+excluded. ``ratio_to_reference`` is against the default variant of the same run; best of
+``--repeat`` runs (the machine is shared and noisy). ``realtime_factor`` = wall / simulated time.
+
+Run:  python3 benchmarks/rig_cycle.py [--repeat 2] [--cycles 2] [--no-accuracy] [--root PATH]
+(``--root`` imports exuflap from another source tree, e.g. an export of an older commit, to
+compare before / after on the same machine in the same session.)
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import platform
+import sys
+import time
+
+
+def _machine() -> str:
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu} x{os.cpu_count()} cores, {platform.system()} {platform.release()}, Python {platform.python_version()}"
+
+
+def _replace(cfg, **sections):
+    return dataclasses.replace(cfg, **{k: dataclasses.replace(getattr(cfg, k), **v) for k, v in sections.items()})
+
+
+def variants(RunConfig):
+    d = RunConfig()
+    return {
+        "default": d,
+        "explicit": _replace(d, solver={"coupling": "explicit"}),
+        "iterative": _replace(d, solver={"coupling": "iterative"}),
+        "beam": _replace(d, structure={"model": "beam"}),
+        "half": _replace(d, rig={"layout": "half"}),
+        "prescribed": _replace(d, structure={"model": "none"}),
+    }
+
+
+class _Clock:
+    """Time stamps of accepted steps (post-step hook of the rig) and per-part accumulators."""
+
+    def __init__(self):
+        self.stamps = []
+        self.parts = {}
+
+    def add(self, name, dt):
+        self.parts[name] = self.parts.get(name, 0.0) + dt
+
+
+def _wrap(obj, name, clock, part):
+    """Time calls of obj.name into clock.parts[part]; only the outermost call of a part counts
+    (e.g. a post-Newton check that evaluates the strips again)."""
+    orig = getattr(obj, name)
+    depth = clock.__dict__.setdefault("depth", {})
+
+    def timed(*a, **k):
+        if depth.get(part, 0):
+            return orig(*a, **k)
+        depth[part] = 1
+        t0 = time.perf_counter()
+        try:
+            return orig(*a, **k)
+        finally:
+            depth[part] = 0
+            clock.add(part, time.perf_counter() - t0)
+    setattr(obj, name, timed)
+    return orig
+
+
+def run_case(cfg, clock=None, profile=False):
+    """Simulate cfg; return (columns, wall per cycle after the first cycle, clock)."""
+    from exuflap.rig import solver as S
+    from exuflap.simulate import simulate_columns
+
+    clock = clock or _Clock()
+    restore = []
+    rec_call = S._Recorder.__call__
+
+    def stamped(self, mbs, t):
+        clock.stamps.append((t, time.perf_counter()))
+        return rec_call(self, mbs, t)
+    S._Recorder.__call__ = stamped
+    restore.append((S._Recorder, "__call__", rec_call))
+    if profile:
+        from exuflap import coupling as C
+        from exuflap.aero import kinematics, strips
+        # kernel = the strip theory (kinematics + loads); adapter = everything else the coupling
+        # does per residual / step (reading wings, point forces, applying loads, regime checks,
+        # load derivatives); recorder = per-step output rows; Exudyn = the rest of the solve.
+        for mod, nm in ((strips, "evaluate"), (strips, "loads_to_point_forces"), (kinematics, "section_kinematics")):
+            restore.append((mod, nm, _wrap(mod, nm, clock, "kernel")))
+        for nm in ("evaluate", "_post_newton_implicit", "_update_aero_jacobian", "_post_newton_iterative",
+                   "_pre_step"):
+            if hasattr(C.StripCoupling, nm):
+                restore.append((C.StripCoupling, nm, _wrap(C.StripCoupling, nm, clock, "coupling_total")))
+        restore.append((C.StripCoupling, "record", _wrap(C.StripCoupling, "record", clock, "coupling_record")))
+        _wrap(S._Recorder, "__call__", clock, "recorder_total")
+    try:
+        cols = simulate_columns(cfg)
+    finally:
+        for obj, nm, fn in reversed(restore):
+            setattr(obj, nm, fn)
+    T = cfg.period_s
+    if cfg.structure.model == "none" or not clock.stamps:
+        return cols, None, clock
+    ts = [(t, w) for t, w in clock.stamps]
+    t_end, w_end = ts[-1]
+    t1, w1 = min(ts, key=lambda tw: abs(tw[0] - T))
+    n_cyc = (t_end - t1) / T
+    return cols, (w_end - w1) / n_cyc, clock
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=2, help="best of R runs per variant")
+    ap.add_argument("--cycles", type=float, default=2.0, help="simulated cycles per run (>= 1.5)")
+    ap.add_argument("--variants", default="default,explicit,iterative,beam,half,prescribed")
+    ap.add_argument("--no-accuracy", action="store_true", help="skip the fine-step accuracy check")
+    ap.add_argument("--no-profile", action="store_true")
+    ap.add_argument("--fine-factor", type=int, default=8, help="reference step = step_s / this")
+    ap.add_argument("--root", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+    args = ap.parse_args(argv)
+    sys.path.insert(0, os.path.abspath(args.root))
+    import exudyn  # noqa: F401  (import cost not in any timing)
+
+    from exuflap.config import RunConfig
+
+    machine = _machine()
+    all_v = variants(RunConfig)
+    names = [v for v in args.variants.split(",") if v]
+    results = {}
+    for name in names:
+        cfg = _replace(all_v[name], solver={"cycles": args.cycles}, output={"plots": False})
+        best = math.inf
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            cols, per_cycle, _ = run_case(cfg)
+            total = time.perf_counter() - t0
+            if per_cycle is None:        # prescribed analysis: no solver steps, no start-up
+                per_cycle = total / cfg.solver.cycles
+            best = min(best, per_cycle)
+        results[name] = (best, cfg)
+    ref = results.get("default", next(iter(results.values())))[0]
+    for name, (wall, cfg) in results.items():
+        print(json.dumps({
+            "benchmark": "rig_cycle", "variant": name, "wall_s_per_cycle": round(wall, 4),
+            "ratio_to_reference": round(wall / ref, 3), "reference": "default",
+            "realtime_factor": round(wall * cfg.motion.frequency_hz, 3),
+            "structure": cfg.structure.model, "coupling": cfg.solver.coupling, "layout": cfg.rig.layout,
+            "strips_per_wing": cfg.aero.strips, "step_s": cfg.solver.step_s,
+            "newton": cfg.solver.newton, "relative_tolerance": cfg.solver.relative_tolerance,
+            "machine": machine}), flush=True)
+
+    base = RunConfig()
+    if not args.no_profile:
+        cfg = _replace(base, solver={"cycles": args.cycles}, output={"plots": False})
+        clock = _Clock()
+        t0 = time.perf_counter()
+        _, per_cycle, clock = run_case(cfg, clock, profile=True)
+        wall = clock.stamps[-1][1] - clock.stamps[0][1]      # the solve (after model build)
+        kern = clock.parts.get("kernel", 0.0)
+        coup = clock.parts.get("coupling_total", 0.0) + clock.parts.get("coupling_record", 0.0) - kern
+        rec = clock.parts.get("recorder_total", 0.0) - clock.parts.get("coupling_record", 0.0)
+        exu_t = wall - kern - coup - rec
+        print(json.dumps({
+            "benchmark": "rig_cycle_profile", "variant": "default", "solve_wall_s": round(wall, 3),
+            "build_s": round(clock.stamps[0][1] - t0, 3),
+            "share_exudyn": round(exu_t / wall, 3), "share_coupling_adapter": round(coup / wall, 3),
+            "share_kernel": round(kern / wall, 3), "share_recorder": round(rec / wall, 3),
+            "note": "Exudyn = solve wall time minus Python time in the coupling, kernel and recorder",
+            "machine": machine}), flush=True)
+
+    if not args.no_accuracy:
+        # Default case as it is (solver.cycles, solver.step_s) against the same case with a
+        # step fine_factor times smaller: mean load-cell forces over the last cycle.
+        def means(cfg):
+            cols, _, _ = run_case(cfg)
+            t = cols["time_s"]
+            last = t > t[-1] - cfg.period_s + 1e-9
+            return {k: float(cols[k][last].mean()) for k in ("loadcell_vertical_N", "loadcell_horizontal_N")}
+        m = means(base)
+        h_ref = base.solver.step_s / args.fine_factor
+        r = means(_replace(base, solver={"step_s": h_ref}))
+        rel = {k: abs(m[k] - r[k]) / abs(r[k]) for k in m}
+        print(json.dumps({
+            "benchmark": "rig_cycle_accuracy", "variant": "default", "step_s": base.solver.step_s,
+            "reference_step_s": h_ref, "mean": {k: round(v, 5) for k, v in m.items()},
+            "reference_mean": {k: round(v, 5) for k, v in r.items()},
+            "relative_error": {k: round(v, 5) for k, v in rel.items()}, "tolerance": 0.01,
+            "ok": all(v <= 0.01 for v in rel.values()), "machine": machine}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
