@@ -7,8 +7,9 @@ for the default case (``RunConfig()``: ffrf wings, crank-rocker, load cells, 20 
 implicit coupling, ``solver.step_s``) and the variants explicit / iterative coupling, beam wing,
 half rig and the prescribed rigid analysis (``structure.model = 'none'``, no Exudyn), then
   {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder
-  {"benchmark": "rig_cycle_accuracy", ...}  mean load-cell forces of the default case against a
-                                             fine-step reference (the 1 % check)
+  {"benchmark": "rig_cycle_accuracy", ...}  mean load-cell forces (last cycle) of the default
+                                             case at its step and at 2.5 ms against a fine-step
+                                             reference (0.25 ms): the 1 % check
 Per variant: ``--cycles`` cycles are simulated (the crank ramp takes ``rig.ramp_cycles``); the
 wall time is taken between the ends of cycle 1 and of the last cycle, from time stamps of the
 solver's accepted steps (``time.perf_counter``), so the model build and the start-up cycle are
@@ -57,6 +58,8 @@ def variants(RunConfig):
         "beam": _replace(d, structure={"model": "beam"}),
         "half": _replace(d, rig={"layout": "half"}),
         "prescribed": _replace(d, structure={"model": "none"}),
+        # the default case at a larger fixed step (100 steps per 4 Hz cycle): a candidate default
+        "step-2.5ms": _replace(d, solver={"step_s": 2.5e-3}),
     }
 
 
@@ -138,10 +141,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2, help="best of R runs per variant")
     ap.add_argument("--cycles", type=float, default=2.0, help="simulated cycles per run (>= 1.5)")
-    ap.add_argument("--variants", default="default,explicit,iterative,beam,half,prescribed")
+    ap.add_argument("--variants", default="default,explicit,iterative,beam,half,prescribed,step-2.5ms")
     ap.add_argument("--no-accuracy", action="store_true", help="skip the fine-step accuracy check")
     ap.add_argument("--no-profile", action="store_true")
-    ap.add_argument("--fine-factor", type=int, default=8, help="reference step = step_s / this")
+    ap.add_argument("--reference-step", type=float, default=2.5e-4, help="fine step of the accuracy reference (s)")
+    ap.add_argument("--check-steps", default="default,2.5e-3", help="steps checked against the reference")
     ap.add_argument("--root", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     args = ap.parse_args(argv)
     sys.path.insert(0, os.path.abspath(args.root))
@@ -195,23 +199,25 @@ def main(argv=None):
             "machine": machine}), flush=True)
 
     if not args.no_accuracy:
-        # Default case as it is (solver.cycles, solver.step_s) against the same case with a
-        # step fine_factor times smaller: mean load-cell forces over the last cycle.
+        # Default case (solver.cycles) at the checked steps against the same case at the fine
+        # reference step: mean load-cell forces over the last cycle.
         def means(cfg):
             cols, _, _ = run_case(cfg)
             t = cols["time_s"]
             last = t > t[-1] - cfg.period_s + 1e-9
             return {k: float(cols[k][last].mean()) for k in ("loadcell_vertical_N", "loadcell_horizontal_N")}
-        m = means(base)
-        h_ref = base.solver.step_s / args.fine_factor
+        h_ref = args.reference_step
         r = means(_replace(base, solver={"step_s": h_ref}))
-        rel = {k: abs(m[k] - r[k]) / abs(r[k]) for k in m}
-        print(json.dumps({
-            "benchmark": "rig_cycle_accuracy", "variant": "default", "step_s": base.solver.step_s,
-            "reference_step_s": h_ref, "mean": {k: round(v, 5) for k, v in m.items()},
-            "reference_mean": {k: round(v, 5) for k, v in r.items()},
-            "relative_error": {k: round(v, 5) for k, v in rel.items()}, "tolerance": 0.01,
-            "ok": all(v <= 0.01 for v in rel.values()), "machine": machine}), flush=True)
+        for hs in args.check_steps.split(","):
+            h = base.solver.step_s if hs == "default" else float(hs)
+            m = means(_replace(base, solver={"step_s": h}))
+            rel = {k: abs(m[k] - r[k]) / abs(r[k]) for k in m}
+            print(json.dumps({
+                "benchmark": "rig_cycle_accuracy", "variant": "default", "step_s": h,
+                "reference_step_s": h_ref, "mean": {k: round(v, 5) for k, v in m.items()},
+                "reference_mean": {k: round(v, 5) for k, v in r.items()},
+                "relative_error": {k: round(v, 5) for k, v in rel.items()}, "tolerance": 0.01,
+                "ok": all(v <= 0.01 for v in rel.values()), "machine": machine}), flush=True)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ SI units, radians inside.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -655,7 +656,7 @@ class FFRFWing(WingModel):
         from exudyn.FEM import FEMinterface, HCBstaticModeSelection
 
         cfg = self.cfg
-        fe = build_plate_model(cfg)
+        fe = _plate_model_cached(cfg.wing, cfg.structure)
         mesh, cp = fe["mesh"], fe["condensed"]
         P = np.tile([1.0, float(self.side), 1.0], mesh.n_nodes)
         Kmir = sp_diag(P) @ cp.K @ sp_diag(P)
@@ -976,6 +977,14 @@ def section_states(wings, mbs) -> SectionState:
 def sp_diag(v):
     import scipy.sparse as sps
     return sps.diags(v)
+
+
+@functools.lru_cache(maxsize=4)
+def _plate_model_cached(wing, structure):
+    """build_plate_model for the (hashable, frozen) wing and structure sections: both wings of
+    a rig, and the cases of a sweep that vary only the motion or flow, share one plate model
+    (the condensation is most of a run's start-up). Callers must not modify the arrays."""
+    return build_plate_model(RunConfig(wing=wing, structure=structure))
 
 
 def build_plate_model(cfg: RunConfig, *, n_span=None, n_chord=None):
