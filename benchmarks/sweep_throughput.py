@@ -10,7 +10,9 @@ Default file: the paper's pitch sweep (runs/paper-pitch-sweep.toml, 5 cases). Th
 goal is a speed-up of at least 1.8; on a shared 2-core machine other load eats into it.
 
 Run:  python3 benchmarks/sweep_throughput.py [--file runs/paper-pitch-sweep.toml] [--jobs 1,2]
-      [--set KEY=VALUE ...] [--root PATH]
+      [--pitches N] [--set KEY=VALUE ...] [--root PATH]
+5 equal cases on 2 workers take 3 rounds, so their speed-up is at most 5/3 = 1.67 (reported as
+``ideal_speedup``); ``--pitches 10`` runs 10 pitch angles for the throughput of 2 busy workers.
 """
 from __future__ import annotations
 
@@ -42,8 +44,14 @@ def main(argv=None):
     ap.add_argument("--jobs", default="1,2")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--root", default=os.path.join(HERE, ".."))
+    ap.add_argument("--pitches", type=int, default=0,
+                    help="instead of the file's [sweep]: N pitch angles 0..20 deg (an even N shows "
+                         "the 2-process speed-up without an idle worker in the last round)")
     args = ap.parse_args(argv)
     root = os.path.abspath(args.root)
+    tmp_file = None
+    if args.pitches:
+        args.file, tmp_file = _pitch_sweep_file(args.file, args.pitches)
     try:
         n_cases = count_cases(root, args.file, args.set)
     except Exception:  # noqa: BLE001 - the count is informative only
@@ -62,14 +70,38 @@ def main(argv=None):
             proc = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True)
             wall = time.perf_counter() - t0
         walls[jobs] = wall
-        rec = {"benchmark": "sweep_throughput", "file": os.path.relpath(os.path.abspath(args.file), root),
+        rec = {"benchmark": "sweep_throughput",
+               "file": os.path.basename(args.file) if tmp_file else os.path.relpath(os.path.abspath(args.file), root),
                "jobs": jobs, "cases": n_cases, "wall_s": round(wall, 2),
+               # equal cases on N workers: ceil(cases / N) rounds, so at most cases / rounds
+               "ideal_speedup": round(n_cases / -(-n_cases // jobs), 3) if n_cases else None,
                "cases_per_minute": round(60.0 * n_cases / wall, 2) if n_cases else None,
                "speedup_vs_1": round(walls[1] / wall, 3) if 1 in walls else None,
                "exit_code": proc.returncode, "machine": machine}
         if proc.returncode != 0:
             rec["stderr_tail"] = proc.stderr[-500:]
         print(json.dumps(rec), flush=True)
+    if tmp_file:
+        os.unlink(tmp_file)
+
+
+def _pitch_sweep_file(path, n):
+    """A temporary copy of the sweep file with ``[sweep] motion.pitch_deg`` = n values in 0..20
+    (the wing file path made absolute, everything else as in the file)."""
+    import re
+
+    src = os.path.abspath(path)
+    text = open(src).read()
+    text = re.sub(r'(file\s*=\s*")([^"]+)(")',
+                  lambda m: m.group(1) + os.path.normpath(os.path.join(os.path.dirname(src), m.group(2))) + m.group(3),
+                  text)
+    text = text.split("[sweep]")[0]
+    vals = ", ".join(f"{20.0 * i / max(n - 1, 1):.4g}" for i in range(n))
+    text += f"[sweep]\nmotion.pitch_deg = [{vals}]\n"
+    fd, tmp = tempfile.mkstemp(prefix="pitch-sweep-", suffix=".toml")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    return tmp, tmp
 
 
 if __name__ == "__main__":
