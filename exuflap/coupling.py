@@ -32,8 +32,14 @@ from .rig.wings import FFRFWing, _sections_from_rows, section_states
 class StripCoupling:
     """Strip loads on the rig's wings; created by :func:`exuflap.simulate.simulate_columns`."""
 
-    def __init__(self, cfg):
+    def __init__(self, cfg, *, aero_jacobian=True, predict_regimes=True):
+        """``aero_jacobian``: implicit coupling on plate (ffrf) wings puts the strip loads'
+        modal derivatives into Newton's matrix (:meth:`_update_aero_jacobian`; the solution is
+        unchanged, Newton converges faster); ``predict_regimes``: the first Newton solve of a
+        step holds the regimes extrapolated from the last two accepted steps (else those of
+        Exudyn's predictor state). Both change only the iterations, not the equations."""
         self.cfg = cfg
+        self.use_aero_jacobian = bool(aero_jacobian)
         self.params, self.options = aero_inputs_from_config(cfg)
         w = cfg.wing
         self.strip_y, self.width, self.chord1 = strip_layout(
@@ -48,7 +54,7 @@ class StripCoupling:
         self._el_ref = None
         self._hold = None
         self._sw_prev = self._sw_cur = None   # switch angles of the last two accepted steps
-        self.predict_regimes = True
+        self.predict_regimes = bool(predict_regimes)
 
     # -- set-up ---------------------------------------------------------------------------
     def strip_stations(self):
@@ -73,7 +79,7 @@ class StripCoupling:
         else:
             rig.add_pre_step(self._pre_step)
             rig.add_post_newton(self._post_newton_iterative)
-        self.aero_jacobian = (mode == "implicit" and nw > 0
+        self.aero_jacobian = (self.use_aero_jacobian and mode == "implicit" and nw > 0
                               and all(hasattr(w, "set_aero_matrices") for w in self.wings))
         # plate wings keep the state read of the residual for applying its loads
         self._same_iterate = all(isinstance(w, FFRFWing) for w in self.wings)

@@ -148,3 +148,46 @@ def test_paper_run_files_load_and_default_case_is_pitch20():
     assert strip(p20) == strip(default)
     assert p00.motion.pitch_deg == 0.0
     assert strip(p00.with_overrides({"motion.pitch_deg": 20.0})) == strip(default)
+
+
+
+def _run_coupled(cfg, **opts):
+    from exuflap.coupling import StripCoupling
+    from exuflap.rig.solver import simulate_rig
+
+    cols, (_, mbs, _) = simulate_rig(cfg, StripCoupling(cfg, **opts), return_system=True)
+    it = mbs.sys["dynamicSolver"].it
+    return cols, it.newtonStepsCount, it.discontinuousIterationsCount
+
+
+def test_aero_jacobian_changes_newton_iterations_not_results():
+    """The strip loads' modal derivatives in Newton's matrix are cancelled in every residual:
+    the same load-cell series as without them to 1e-5 of the largest load-cell force (the Newton
+    tolerance is 1e-6 of the whole residual), the same tip deflection to 1e-5 of its peak, and
+    at least 15 % fewer Newton iterations (ffrf wing, 1.2 cycles, 2 ms steps)."""
+    cfg = _cfg(**{"solver.cycles": 1.2, "solver.step_s": 2e-3})
+    c0, n0, _ = _run_coupled(cfg, aero_jacobian=False)
+    c1, n1, _ = _run_coupled(cfg, aero_jacobian=True)
+    assert n1 < 0.85 * n0, f"Newton iterations {n1} (aero Jacobian) vs {n0} (plain)"
+    f_peak = max(np.abs(c0["loadcell_vertical_N"]).max(), np.abs(c0["loadcell_horizontal_N"]).max())
+    for key in ("loadcell_vertical_N", "loadcell_horizontal_N", "tip_deflection_m"):
+        peak = f_peak if key.startswith("loadcell") else np.abs(c0[key]).max()
+        assert np.abs(c1[key] - c0[key]).max() < 1e-5 * peak, f"{key}: max diff {np.abs(c1[key] - c0[key]).max()}"
+
+
+def test_extrapolated_regimes_fewer_resolves_same_cycle_means():
+    """The first regime guess of a step extrapolated from the last two accepted steps needs
+    fewer re-solves than the predictor state's regimes. Both accept only self-consistent steps;
+    where a strip's switch angle crosses a stall limit within a step, the held regimes of both
+    neighbouring steps can be self-consistent, so the switch can move by one step: the cycle
+    means agree to 0.5 % (measured 0.17 %; 12 strips per wing, 2 ms steps), not to the Newton
+    tolerance. (The difference does not vanish with the step: 0.37 / 0.28 / 0.27 % at 1 / 0.5 /
+    0.25 ms -- it is the held-regime scheme's freedom at a stall limit, not a time-step error.)"""
+    cfg = _cfg(**{"solver.cycles": 1.2, "solver.step_s": 2e-3})
+    c0, _, d0 = _run_coupled(cfg, predict_regimes=False)
+    c1, _, d1 = _run_coupled(cfg, predict_regimes=True)
+    assert d1 < 0.8 * d0, f"discontinuous iterations {d1} (extrapolated) vs {d0} (predictor state)"
+    for key in ("loadcell_vertical_N", "loadcell_horizontal_N"):
+        m0, m1 = _stats(cfg, c0, key)[0], _stats(cfg, c1, key)[0]
+        amp = _stats(cfg, c0, key)[1]
+        assert abs(m1 - m0) < 5e-3 * max(abs(m0), 0.01 * amp), f"{key} mean {m1} vs {m0}"

@@ -483,3 +483,31 @@ def test_plate_shear_modulus_sets_torsion_only():
     assert soft_f["bending 1"] == pytest.approx(iso_f["bending 1"], rel=0.01)
     r_iso, r_soft = iso_f["torsion 1"] / iso_b["torsion 1"], soft_f["torsion 1"] / soft_b["torsion 1"]
     assert 1.05 < r_iso < 1.2 and r_soft > r_iso, f"root restraint ratio iso {r_iso:.3f}, soft {r_soft:.3f}"
+
+
+def test_ffrf_strip_rows_equal_edge_node_interpolation_and_wings_read_together():
+    """The ffrf strip points come from the frame and the modal coordinates by one product with
+    Psi_s = W Psi_edge: equal (1e-12 of the largest value) to interpolating the edge nodes'
+    own motion with W; both wings read together (section_states) = each wing read alone."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    nb = mbs.AddNode(ii.NodeRigidBodyRotVecLG(referenceCoordinates=[0.0] * 6,
+                                              initialVelocities=[0.5, -0.2, 0.1, 3.0, -2.0, 4.0]))
+    b = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=nb, mass=2.0, inertia=[0.01, 0.02, 0.03, 0, 0, 0]))
+    y = np.linspace(0.0, L, 7)
+    ws = [add_wing(mbs, CFG, s, b, _root_HT(), y, model="ffrf", gravity=False) for s in (1, -1)]
+    mbs.Assemble()
+    for w in ws:   # a load that deforms the wings while they spin
+        w.apply_strip_loads(mbs, np.tile([0.0, 0.0, 2.0], (7, 1)), np.tile([0.5, 0.0, -1.0], (7, 1)))
+    mbs.SolveDynamic(_dyn_settings(2e-4, 20))
+    for w in ws:
+        P, V, A = w._edge_kin(mbs)
+        X_edge = w._W @ np.hstack([P, V, A])
+        X = w._strip_kin(mbs)
+        assert np.abs(X).max() > 1.0, "the state moves"
+        assert np.allclose(X, X_edge, rtol=0, atol=1e-12 * np.abs(X_edge).max()), "Psi_s product = W @ edge nodes"
+    both = wings.section_states(ws, mbs)
+    alone = [w.section_state(mbs) for w in ws]
+    for k in wings.SectionState.__dataclass_fields__:
+        ref = np.concatenate([getattr(s, k) for s in alone])
+        assert np.allclose(getattr(both, k), ref, rtol=0, atol=1e-12 * max(np.abs(ref).max(), 1.0)), k
