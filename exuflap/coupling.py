@@ -83,7 +83,9 @@ class StripCoupling:
                               and all(hasattr(w, "set_aero_matrices") for w in self.wings))
         # plate wings keep the state read of the residual for applying its loads
         self._same_iterate = all(isinstance(w, FFRFWing) for w in self.wings)
-        self.aero_jacobian_every = int(getattr(self, "aero_jacobian_every", 4))
+        # refreshed every 1/25 flap cycle (10 steps at 1 ms, 4 at 2.5 ms): the derivatives
+        # follow the motion slowly, and each refresh costs about two residual evaluations
+        self.aero_jacobian_every = max(1, int(round(self.cfg.period_s / 25.0 / self.cfg.solver.step_s)))
         if self.aero_jacobian:
             rig.add_post_step(self._update_aero_jacobian)
         # Loads at t = 0: steady start of the filter (y = alpha_tot) and the solver's first guess.
