@@ -95,9 +95,6 @@ class StripCoupling:
         self.commit(0.0)
 
     # -- kernel evaluation ----------------------------------------------------------------
-    def _states(self, mbs):
-        return [w.section_state(mbs) for w in self.wings]
-
     def _state(self, mbs):
         # all strips of all wings in one SectionState (plate wings read in one vectorized pass)
         return section_states(self.wings, mbs)

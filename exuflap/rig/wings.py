@@ -645,8 +645,11 @@ class FFRFWing(WingModel):
     MarkerSuperElementRigid over the root nodes (all modes vanish there) and free of the
     singularity of a rigid marker over the collinear root-edge nodes. The left wing is built
     from the mirrored mesh (y -> -y, stiffness P K P with P = diag(1, -1, 1) per node).
-    Sections: LE / TE points interpolated linearly along the plate's LE / TE node lines; strip
-    loads go to the same nodes with the same weights (MarkerSuperElementPosition + LoadForceVector).
+    Sections: LE / TE points interpolated linearly along the plate's LE / TE node lines (strip
+    rows W); the strip points follow from the floating frame and the modal coordinates by one
+    product with Psi_s = W Psi_edge. Strip loads act at the same points as generalized forces
+    (frame force and moment, modal forces Psi_s^T R^T f): the virtual work of point loads at
+    those nodes with the same weights.
     """
 
     model = "ffrf"
@@ -706,7 +709,7 @@ class FFRFWing(WingModel):
         self._ne = ne
         # Interpolation matrices over the edge nodes [LE nodes, TE nodes]: rows = strips.
         # W_le / W_te give the LE / TE points, D the span tangent (LE + TE segment differences).
-        # apply_strip_loads uses the transposes: the same weights (virtual work).
+        # apply_strip_loads uses the same rows (Psi_s): the same weights (virtual work).
         n, k, w0, w1 = self.n, self._k, self._w0, self._w1
         r = np.arange(n)
         W = np.zeros((3 * n, 2 * ne))
@@ -715,7 +718,6 @@ class FFRFWing(WingModel):
         W[2 * n + r, k], W[2 * n + r, k + 1] = -1.0, 1.0
         W[2 * n + r, ne + k], W[2 * n + r, ne + k + 1] = -1.0, 1.0
         self._W = W
-        self._W_le_T, self._W_te_T = W[:n].T.copy(), W[n:2 * n].T.copy()
         # The strip rows of W applied to the mode shapes once, here: the strip points (and span
         # tangents) in the floating frame are then x_s + Psi_s q, so a residual needs one matrix
         # product Psi_s @ [q, q_t, q_tt] instead of interpolating every edge node's motion.
