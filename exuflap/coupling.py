@@ -133,8 +133,9 @@ class StripCoupling:
     def _pre_newton_implicit(self, mbs, t, newton_it, discontinuous_it):
         # Each strip's regime is held through a Newton solve: a strip whose angle sits at a
         # stall limit would otherwise flip regime between iterates, and Newton would not
-        # converge (the load is discontinuous there). The first solve of a step takes the
-        # regimes of the predictor state; _post_newton_implicit checks them at the solution.
+        # converge (the load is discontinuous there). The first solve of a step takes regimes
+        # extrapolated from the last two accepted steps (or, without those, the predictor
+        # state's); _post_newton_implicit checks them at the solution.
         if (newton_it == 0 and discontinuous_it == 0) or self._hold is None:
             pred = self._predicted_switch() if self.predict_regimes else None
             if pred is None:
