@@ -38,8 +38,12 @@ def prescribed():
 
 def test_rigid_wing_on_rig_equals_prescribed_analysis(rigid_sinusoid, prescribed):
     """A rigid wing on the rig, sinusoid drive = the prescribed rigid analysis (within 1 %)."""
-    cfg_r, rig = rigid_sinusoid
-    cfg_p, pre = prescribed
+    _assert_equals_prescribed(rigid_sinusoid, prescribed)
+
+
+def _assert_equals_prescribed(rig_run, prescribed_run):
+    """Mean and amplitude of lift and thrust within 1 % of the prescribed rigid analysis."""
+    (cfg_r, rig), (cfg_p, pre) = rig_run, prescribed_run
     for key in ("lift_N", "thrust_N"):
         m_r, a_r = _stats(cfg_r, rig, key)
         m_p, a_p = _stats(cfg_p, pre, key)
@@ -54,14 +58,7 @@ def test_stiff_beam_wing_equals_prescribed_analysis(prescribed):
     base = RunConfig().wing.structure.plate.youngs_modulus_pa
     cfg = _cfg(**{"structure.model": "beam", "motion.drive": "sinusoid",
                   "wing.structure.plate.youngs_modulus_pa": 1000.0 * base})
-    cols = simulate.run(cfg).columns
-    cfg_p, pre = prescribed
-    for key in ("lift_N", "thrust_N"):
-        m_r, a_r = _stats(cfg, cols, key)
-        m_p, a_p = _stats(cfg_p, pre, key)
-        scale = max(abs(m_p), a_p)
-        assert abs(m_r - m_p) < 0.01 * scale, f"{key} mean {m_r} vs prescribed {m_p} (1 % of {scale})"
-        assert abs(a_r - a_p) < 0.01 * a_p, f"{key} amplitude {a_r} vs prescribed {a_p} (1 %)"
+    _assert_equals_prescribed((cfg, simulate.run(cfg).columns), prescribed)
 
 
 def test_loadcell_is_aero_plus_inertial(rigid_sinusoid):
@@ -191,3 +188,16 @@ def test_extrapolated_regimes_fewer_resolves_same_cycle_means():
         m0, m1 = _stats(cfg, c0, key)[0], _stats(cfg, c1, key)[0]
         amp = _stats(cfg, c0, key)[1]
         assert abs(m1 - m0) < 5e-3 * max(abs(m0), 0.01 * amp), f"{key} mean {m1} vs {m0}"
+
+
+def test_newmark_and_generalized_alpha_agree_on_the_default_case():
+    """solver.integrator: Newmark and generalized-alpha give the default case's mean load-cell
+    forces within 1 % of each other (both second order; they differ in numerical damping)."""
+    out = {}
+    for integ in ("generalized-alpha", "newmark"):
+        cfg = RunConfig().with_overrides({"solver.integrator": integ, "solver.step_s": 2e-3,
+                                          "aero.strips": 10, "output.plots": False})
+        cols = simulate.run(cfg).columns
+        out[integ] = [_stats(cfg, cols, k)[0] for k in ("loadcell_vertical_N", "loadcell_horizontal_N")]
+    for a, b in zip(out["generalized-alpha"], out["newmark"]):
+        assert abs(a - b) < 0.01 * abs(a), f"mean load cell: generalized-alpha {a} vs Newmark {b}"
