@@ -220,3 +220,32 @@ def test_api_tuple_form_and_quiet_progress_off_a_tty(tmp_path, capsys):
     assert [(c.motion.pitch_deg, c.flow.speed_m_s) for c in cfgs] == [(0.0, 6.0), (20.0, 8.0)]
     # the progress bar is for terminals only: stderr is not a TTY under pytest
     assert capsys.readouterr().err == ""
+
+
+def test_rig_sweep_bit_identical_for_any_jobs_and_equal_to_a_plain_run(tmp_path):
+    """Reproducibility on the Exudyn rig (issue 5): `exuflap sweep --jobs 1` and `--jobs 2` and a
+    plain `exuflap run` of the same case give byte-identical timeseries.csv. (The BLAS thread
+    count changes the plate model's round-off; exuflap runs one thread everywhere.)"""
+    import subprocess
+    import sys
+
+    sw = tmp_path / "rig-sweep.toml"
+    sw.write_text('[solver]\ncycles = 1.0\nstep_s = 2.0e-3\n[aero]\nstrips = 6\n[output]\nplots = false\n'
+                  '[sweep]\n"motion.pitch_deg" = [0.0, 20.0]\n')
+    env = {k: v for k, v in __import__("os").environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    cli = [sys.executable, "-m", "exuflap"]
+    for jobs in (1, 2):
+        subprocess.run(cli + ["sweep", str(sw), "--jobs", str(jobs), "--out", str(tmp_path / f"j{jobs}")],
+                       check=True, env=env, capture_output=True)
+    subprocess.run(cli + ["run", "--set", "solver.cycles=1.0", "--set", "solver.step_s=0.002",
+                          "--set", "aero.strips=6", "--set", "motion.pitch_deg=20.0", "--no-plots",
+                          "--out", str(tmp_path / "plain")], check=True, env=env, capture_output=True)
+    cases = sorted(p.name for p in (tmp_path / "j1").iterdir() if p.is_dir())
+    assert len(cases) == 2
+    for c in cases:
+        assert (tmp_path / "j1" / c / "timeseries.csv").read_bytes() == \
+            (tmp_path / "j2" / c / "timeseries.csv").read_bytes(), f"case {c}: jobs 1 vs 2"
+    plain = (tmp_path / "plain" / "timeseries.csv").read_bytes()
+    assert any((tmp_path / "j1" / c / "timeseries.csv").read_bytes() == plain for c in cases), \
+        "the pitch-20 sweep case equals the plain run"
