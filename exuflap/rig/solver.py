@@ -165,11 +165,13 @@ def simulate_rig(cfg, coupling=None, *, add_wing=None, return_system=False):
     rig.add_post_step(rec)
     rig.install_user_functions(mbs)
     ss = simulation_settings(cfg, n_steps, end, coupling)
-    # Exudyn warns on every run that the Python user functions (the strip loads) allocate memory
-    # in each step; that is by design here and only noise in a terminal or a sweep log. Solver
-    # failures still raise and are reported below.
-    warn0 = exu.config.suppressWarnings
-    exu.config.suppressWarnings = True
+    # exudyn.solver warns after every run that the Python user functions (the strip loads)
+    # allocate memory in each step; that is by design here and only noise in a terminal or a
+    # sweep log. Only that check's threshold is raised; solver failures still raise below.
+    import exudyn.solver as exu_solver
+
+    threshold0 = exu_solver.solverCheckMemoryAllocationsThreshold
+    exu_solver.solverCheckMemoryAllocationsThreshold = math.inf
     try:
         ok = mbs.SolveDynamic(ss)
     except Exception as exc:  # exudyn raises RuntimeError / SolverError kinds
@@ -177,7 +179,7 @@ def simulate_rig(cfg, coupling=None, *, add_wing=None, return_system=False):
         raise SimulationError(f"Exudyn dynamic solver failed: {exc}", time_s=t_fail,
                               cause=_likely_cause(cfg, exc)) from exc
     finally:
-        exu.config.suppressWarnings = warn0
+        exu_solver.solverCheckMemoryAllocationsThreshold = threshold0
     if ok is False or rec.n < n_steps + 1:
         t_fail = float(rec.base["time_s"][rec.n - 1]) if rec.n else 0.0
         raise SimulationError("Exudyn dynamic solver did not reach the end time", time_s=t_fail,
