@@ -58,8 +58,8 @@ def variants(RunConfig):
         "beam": _replace(d, structure={"model": "beam"}),
         "half": _replace(d, rig={"layout": "half"}),
         "prescribed": _replace(d, structure={"model": "none"}),
-        # the default case at a larger fixed step (100 steps per 4 Hz cycle): a candidate default
-        "step-2.5ms": _replace(d, solver={"step_s": 2.5e-3}),
+        # the earlier default numerics (1 ms step, Newton tolerance 1e-6), for before/after
+        "step-1ms-tol1e-6": _replace(d, solver={"step_s": 1e-3, "relative_tolerance": 1e-6}),
     }
 
 
@@ -141,11 +141,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2, help="best of R runs per variant")
     ap.add_argument("--cycles", type=float, default=2.0, help="simulated cycles per run (>= 1.5)")
-    ap.add_argument("--variants", default="default,explicit,iterative,beam,half,prescribed,step-2.5ms")
+    ap.add_argument("--variants", default="default,explicit,iterative,beam,half,prescribed,step-1ms-tol1e-6")
     ap.add_argument("--no-accuracy", action="store_true", help="skip the fine-step accuracy check")
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--reference-step", type=float, default=2.5e-4, help="fine step of the accuracy reference (s)")
-    ap.add_argument("--check-steps", default="default,2.5e-3", help="steps checked against the reference")
+    ap.add_argument("--check-steps", default="default,1e-3", help="steps checked against the reference")
     ap.add_argument("--root", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     args = ap.parse_args(argv)
     sys.path.insert(0, os.path.abspath(args.root))
@@ -206,8 +206,10 @@ def main(argv=None):
             t = cols["time_s"]
             last = t > t[-1] - cfg.period_s + 1e-9
             return {k: float(cols[k][last].mean()) for k in ("loadcell_vertical_N", "loadcell_horizontal_N")}
+        # The reference is tight in both step and Newton tolerance; checked cases keep the
+        # default tolerance.
         h_ref = args.reference_step
-        r = means(_replace(base, solver={"step_s": h_ref}))
+        r = means(_replace(base, solver={"step_s": h_ref, "relative_tolerance": 1e-6}))
         for hs in args.check_steps.split(","):
             h = base.solver.step_s if hs == "default" else float(hs)
             m = means(_replace(base, solver={"step_s": h}))

@@ -200,12 +200,16 @@ class SolverConfig:
     """Time integration (Exudyn generalized-alpha / Newmark) and coupling."""
 
     cycles: float = _f(3.0, gt=0.0)
-    step_s: float = _f(1.0e-3, gt=0.0)
+    # 1/256 s (64 steps per 4 Hz cycle, exact in binary) and a Newton tolerance of 1e-4 keep the
+    # default case's mean load-cell forces within 0.1 % of a 0.25 ms / 1e-6 reference and run it
+    # in real time (benchmarks/rig_cycle.py, docs/validation.md); stiffer wings, or a resolved
+    # high-frequency response (torsion ringing), want a smaller step.
+    step_s: float = _f(0.00390625, gt=0.0)
     coupling: str = _f("implicit", choices=("implicit", "explicit", "iterative"))
     integrator: str = _f("generalized-alpha", choices=("generalized-alpha", "newmark"))
     spectral_radius: float = _f(0.7, ge=0.0, le=1.0)
     newton: str = _f("modified", choices=("modified", "full"))
-    relative_tolerance: float = _f(1.0e-6, gt=0.0, lt=1.0)
+    relative_tolerance: float = _f(1.0e-4, gt=0.0, lt=1.0)
     iteration_tolerance: float = _f(1.0e-4, gt=0.0, doc="iterative coupling: elastic-deformation change")
     max_iterations: int = _f(20, ge=1)
     evaluate_cycles: float = _f(1.0, gt=0.0, doc="last cycles over which summary statistics are taken")

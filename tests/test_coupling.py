@@ -14,7 +14,10 @@ ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 
 
 def _cfg(**over):
-    base = {"solver.cycles": 2.0, "aero.strips": 12, "output.plots": False}
+    # Verification numerics (1 ms step, Newton tolerance 1e-6), not the faster run defaults:
+    # these tests compare models and schemes at the solver's tolerance.
+    base = {"solver.cycles": 2.0, "aero.strips": 12, "output.plots": False,
+            "solver.step_s": 1e-3, "solver.relative_tolerance": 1e-6}
     base.update(over)
     return RunConfig().with_overrides(base)
 

@@ -27,7 +27,7 @@ def _run(tmp_path, name, *sets):
 @pytest.mark.parametrize("case, sets, rig", [
     ("prescribed", ["--set", "structure.model=none"], False),
     ("rig", [], True),
-    ("windoff", ["--set", "aero.model=none"], True),
+    ("windoff", ["--set", "aero.model=none", "--set", "solver.relative_tolerance=1e-6"], True),
 ])
 def test_columns_and_summary(tmp_path, case, sets, rig):
     cols, summ = _run(tmp_path, case, *sets)

@@ -167,7 +167,7 @@ def test_write_read_exact_and_deterministic(tmp_path):
 
 
 def test_output_every_thins_rows_and_stats_follow(tmp_path):
-    cfg = RunConfig().with_overrides({"structure.model": "none", "output.every": 5})
+    cfg = RunConfig().with_overrides({"structure.model": "none", "output.every": 5, "solver.step_s": 1e-3})
     res = make_result(cfg)
     out = res.write(tmp_path / "run", plots=False)
     back = read_csv(out / "timeseries.csv")

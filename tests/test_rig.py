@@ -115,8 +115,9 @@ class Probe:
 # pitch = rotation) are exact for the model, and at relTol 1e-6 the load cells of different but
 # equivalent models differ at the Newton-tolerance level (~4e-4 relative, measured; 1e-8 gives
 # 1e-5, 1e-10 gives 3e-7), which would hide a real error of that size.
+# Verification numerics (1 ms step, tight Newton tolerance), not the faster run defaults.
 BASE = {"structure.model": "rigid", "aero.model": "none", "solver.cycles": 1.5, "solver.evaluate_cycles": 1.0,
-        "solver.relative_tolerance": 1e-10}
+        "solver.relative_tolerance": 1e-10, "solver.step_s": 1e-3}
 
 
 @functools.lru_cache(maxsize=None)
