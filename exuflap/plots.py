@@ -91,8 +91,8 @@ def plot_run(result, out_dir) -> list:
                 ax.plot(phase, ine, "r:", lw=1.0, label="inertial")
             ax.axhline(0.0, color="0.6", lw=0.6)
             ax.set_ylabel(f"{d} force [N]")
-            # cycle mean without the repeated end point (same as the summary's trapezoid mean)
-            m = float(np.mean(lc[:-1])) if lc.size > 1 else float(lc[0])
+            # the summary's own statistic (results.cycle_stats), so title and summary.json agree
+            m = result.summary()["mean"][f"loadcell_{d}_N"]
             ax.set_title(f"{d} load cell: mean {m:.3g} N = {m / 9.80665e-3:.3g} gf", fontsize=9)
             ax.legend(fontsize=7)
             ax.grid(alpha=0.3)
