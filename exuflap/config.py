@@ -252,8 +252,15 @@ class RunConfig:
     def to_dict(self) -> dict:
         return to_dict(self)
 
-    def with_overrides(self, overrides: dict, *, source="--set") -> "RunConfig":
+    def with_overrides(self, overrides: dict, *, source="--set", base_dir=None) -> "RunConfig":
+        """This case with dotted-key overrides, validated. ``wing.file`` loads that wing file
+        (relative to ``base_dir``, default the current folder) in place of the wing; the other
+        keys then apply on top of it."""
         d = self.to_dict()
+        overrides = dict(overrides)
+        if "wing.file" in overrides:
+            d["wing"] = {"file": overrides.pop("wing.file")}
+            d = _resolve_wing(d, Path(base_dir) if base_dir is not None else Path.cwd(), source)
         for key, value in overrides.items():
             _set_dotted(d, key, value, RunConfig, source)
         return from_dict(RunConfig, d, source=source)
@@ -497,7 +504,7 @@ def _resolve_wing(data: dict, base_dir: Path, source) -> dict:
     file = wing.get("file")
     if file:
         if not isinstance(file, str):
-            raise UserError("expected a path string", file=source, key="wing.file")
+            raise UserError(f"expected a path string, got {file!r}", file=source, key="wing.file")
         wpath = (base_dir / file).resolve()
         wdata = read_toml(wpath)
         # Check the wing file alone first, so errors name the wing file and its key.
@@ -537,12 +544,6 @@ def load_run(path=None, overrides=None, *, allow_sweep=False):
     data = _resolve_wing(data, base_dir, source)
     cfg = from_dict(RunConfig, data, source=source)
     if overrides:
-        if "wing.file" in overrides:
-            d = cfg.to_dict()
-            d["wing"] = {"file": overrides["wing.file"]}
-            d = _resolve_wing(d, Path.cwd(), "--set")
-            cfg = from_dict(RunConfig, d, source="--set")
-            overrides = {k: v for k, v in overrides.items() if k != "wing.file"}
         cfg = cfg.with_overrides(overrides)
     if allow_sweep:
         return cfg, sweep

@@ -27,7 +27,7 @@ import sys
 import types
 from pathlib import Path
 
-from .config import RunConfig, _resolve_wing, _field_type_at, from_dict, load_run, to_dict
+from .config import RunConfig, _field_type_at, from_dict, load_run, to_dict
 from .errors import SimulationError, UserError
 from .results import SUMMARY, atomic_file, config_hash, read_summary
 
@@ -89,16 +89,7 @@ def case_overrides(mode: str, flat: dict) -> list:
 def build_case(base: RunConfig, overrides: dict, source, base_dir: Path, label: str) -> RunConfig:
     """One case's config: base + overrides, validated (errors name the file, the key, the case)."""
     src = f"{source} ({label})" if source else label
-    ov = dict(overrides)
-    cfg = base
-    if "wing.file" in ov:
-        wfile = ov.pop("wing.file")
-        if not isinstance(wfile, str):
-            raise UserError(f"expected a path string, got {wfile!r}", file=src, key="wing.file")
-        d = to_dict(base)
-        d["wing"] = {"file": str((base_dir / wfile).resolve())}
-        cfg = from_dict(RunConfig, _resolve_wing(d, base_dir, src), source=src)
-    return cfg.with_overrides(ov, source=src) if ov else cfg
+    return base.with_overrides(overrides, source=src, base_dir=base_dir) if overrides else base
 
 
 def load_sweep(path, overrides=None):

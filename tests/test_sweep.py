@@ -249,3 +249,21 @@ def test_rig_sweep_bit_identical_for_any_jobs_and_equal_to_a_plain_run(tmp_path)
     plain = (tmp_path / "plain" / "timeseries.csv").read_bytes()
     assert any((tmp_path / "j1" / c / "timeseries.csv").read_bytes() == plain for c in cases), \
         "the pitch-20 sweep case equals the plain run"
+
+
+def test_wing_file_override_loads_the_wing_everywhere(tmp_path, monkeypatch):
+    """``wing.file`` as an override loads that wing (then the other keys apply): in a sweep
+    relative to the sweep file, with --set relative to the current folder, and in the API."""
+    from exuflap.config import RunConfig, load_run
+    from exuflap.sweep import load_sweep
+
+    wings = Path(__file__).resolve().parents[1] / "wings"
+    (tmp_path / "w.toml").write_text((wings / "plate-ar6.toml").read_text())
+    sw = tmp_path / "s.toml"
+    sw.write_text('[structure]\nmodel = "none"\n[sweep]\n"wing.file" = ["w.toml"]\n"wing.aero.eta_s" = [0.3]\n')
+    (_, cfg), = load_sweep(sw)[3]
+    assert cfg.wing.chord_m == 0.03 and cfg.wing.aero.eta_s == 0.3
+    monkeypatch.chdir(tmp_path)
+    assert load_run(None, {"wing.file": "w.toml"}).wing.name == "plate-ar6"
+    api = RunConfig().with_overrides({"wing.file": str(tmp_path / "w.toml"), "wing.aero.eta_s": 0.3})
+    assert api.wing.chord_m == 0.03 and api.wing.aero.eta_s == 0.3
