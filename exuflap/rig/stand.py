@@ -57,6 +57,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import UserError
+from ..aero.geometry import rot_y
 from .crank_rocker import CrankRocker
 
 _STAND_MASS_KG = 1.0         # immaterial for the tared load cell (fully constrained, no gravity load)
@@ -66,12 +67,6 @@ _STAND_INERTIA = 0.01
 def rot_x(a):
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rot_y(a):
-    """R_y(a): nose-up positive maps e_x to (cos a, 0, -sin a) (docs/DESIGN.md)."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 # Joint reactions of ObjectJointGeneric (Exudyn 1.13.6, measured with a hanging body under an
