@@ -7,9 +7,9 @@ chordwise forces and the LE moment -> two point forces per strip (LE, TE) applie
 
 ``solver.coupling`` (interface.md):
 - ``implicit``: loads evaluated at every Newton residual of the generalized-alpha / Newmark step
-  (``PreNewtonResidual``), so the step converges with the loads. Load Jacobians are not computed
-  by Exudyn; the Newton iteration still converges because the aerodynamic stiffness and damping
-  are small against the structure's.
+  (``PreNewtonResidual``), so the step converges with the loads. Exudyn computes no load
+  Jacobians; for plate (ffrf) wings the adapter adds the loads' modal mass and damping
+  derivatives to Newton's matrix (``_update_aero_jacobian``), other wings converge without.
 - ``explicit``: once per step from the state at the start of the step (a lag of one step).
 - ``iterative``: the paper's scheme (Sec. 3.1): loads held fixed during a Newton solve, then
   recomputed from the converged state, and the step repeated (Exudyn's discontinuous iterations)
@@ -90,7 +90,8 @@ class StripCoupling:
             rig.add_post_step(self._update_aero_jacobian)
         # Loads at t = 0: steady start of the filter (y = alpha_tot) and the solver's first guess.
         self._lag = None
-        self._el_ref = self._section_points_in_root(mbs)
+        if mode == "iterative":   # the undeformed reference of the elastic-deformation measure
+            self._el_ref = self._section_points_in_root(mbs)
         self.evaluate(mbs, 0.0)
         self.commit(0.0)
 

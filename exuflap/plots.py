@@ -82,6 +82,8 @@ def plot_run(result, out_dir) -> list:
     # --- rig: load cells (paper Fig. 4)
     if "loadcell_vertical_N" in cols:
         fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+        # the summary's own statistic (results.cycle_stats), so titles and summary.json agree
+        means = result.stats()["mean"]
         for ax, d in zip(axes[0], ("vertical", "horizontal")):
             lc = np.asarray(cols[f"loadcell_{d}_N"])[sel]
             ax.plot(phase, lc, "k-", lw=1.6, label="load cell")
@@ -91,8 +93,7 @@ def plot_run(result, out_dir) -> list:
                 ax.plot(phase, ine, "r:", lw=1.0, label="inertial")
             ax.axhline(0.0, color="0.6", lw=0.6)
             ax.set_ylabel(f"{d} force [N]")
-            # the summary's own statistic (results.cycle_stats), so title and summary.json agree
-            m = result.summary()["mean"][f"loadcell_{d}_N"]
+            m = means[f"loadcell_{d}_N"]
             ax.set_title(f"{d} load cell: mean {m:.3g} N = {m / 9.80665e-3:.3g} gf", fontsize=9)
             ax.legend(fontsize=7)
             ax.grid(alpha=0.3)
