@@ -66,5 +66,3 @@ def theta_bar_from_config(cfg) -> float:
     return mean_incidence(p, pw, math.radians(m.flap_mean_deg), math.radians(m.flap_amplitude_deg),
                           kinematics=cfg.aero.kinematics)
 
-
-theta_bar_of = theta_bar_from_config   # name used by exuflap.coupling

@@ -9,12 +9,11 @@ SI units throughout; angles are degrees at this edge (``_deg``) and radians ever
 """
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import math
 import sys
 import typing
-from dataclasses import dataclass, field, fields, is_dataclass, replace
+from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
 
 if sys.version_info >= (3, 11):

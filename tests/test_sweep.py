@@ -8,14 +8,13 @@ import csv
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from exuflap.cli import main
 from exuflap.config import RunConfig
 from exuflap.errors import SimulationError, UserError
 from exuflap.results import config_hash
-from exuflap.sweep import case_overrides, load_sweep, parse_sweep_table, run_sweep, sweep
+from exuflap.sweep import case_overrides, load_sweep, parse_sweep_table, sweep
 
 BASE = """
 [structure]
@@ -254,8 +253,7 @@ def test_rig_sweep_bit_identical_for_any_jobs_and_equal_to_a_plain_run(tmp_path)
 def test_wing_file_override_loads_the_wing_everywhere(tmp_path, monkeypatch):
     """``wing.file`` as an override loads that wing (then the other keys apply): in a sweep
     relative to the sweep file, with --set relative to the current folder, and in the API."""
-    from exuflap.config import RunConfig, load_run
-    from exuflap.sweep import load_sweep
+    from exuflap.config import load_run
 
     wings = Path(__file__).resolve().parents[1] / "wings"
     (tmp_path / "w.toml").write_text((wings / "plate-ar6.toml").read_text())

@@ -27,11 +27,6 @@ def scherer_c2(aspect_ratio):
     return 0.181 + 0.772 / ar
 
 
-def scherer_c1_c2(aspect_ratio):
-    """(C1, C2) of Scherer's fit (mst-spec 3.1)."""
-    return scherer_c1(aspect_ratio), scherer_c2(aspect_ratio)
-
-
 def f_prime(k, aspect_ratio):
     """F'(k) = 1 - C1 k^2 / (k^2 + C2^2) (mst-spec 3.1)."""
     k = np.asarray(k, dtype=float)
@@ -82,12 +77,6 @@ def filter_step(y_n, a_n, a_np1, dt, rate):
     e = 1.0 - one_minus_e
     # (1 - E)/x -> 1 for x -> 0; x > 0 always (rate > 0, dt > 0)
     return a_np1 + (y_n - a_n) * e - (a_np1 - a_n) * (one_minus_e / x)
-
-
-def lagged_angle(alpha, y, aspect_ratio):
-    """alpha_lag = (1 - C1) alpha + C1 y (mst-spec 5)."""
-    c1 = scherer_c1(aspect_ratio)
-    return (1.0 - c1) * np.asarray(alpha, dtype=float) + c1 * np.asarray(y, dtype=float)
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ it is also called directly (rig coupling, identification, tests) and must refuse
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Optional
 
 MODELS = ("mst", "mst-stall")

@@ -216,7 +216,7 @@ def _check_inputs(kin, chord, width, speed_m_s, density, viscosity, aspect_ratio
 
 
 def _evaluate(kin, c, tb, K, params, options, lag_state, hold, n) -> StripLoads:
-    U, rho, inv_U, ar, fin, c1 = K["U"], K["rho"], K["inv_U"], K["ar"], K["fin"], K["c1"]
+    U, rho, inv_U, fin, c1 = K["U"], K["rho"], K["inv_U"], K["fin"], K["c1"]
     a0 = params.alpha0
 
     Vx = kin.V_x
@@ -377,8 +377,3 @@ def loads_to_point_forces(loads: StripLoads, chord, e_c, e_n):
     f_le = n_le[:, None] * e_n - loads.chordwise_N[:, None] * e_c
     f_te = n_te[:, None] * e_n
     return f_le, f_te
-
-
-def total_force(loads: StripLoads, e_c, e_n):
-    """Per-strip force vectors N e_n - F_x e_c (n, 3), the air's force on each strip."""
-    return loads.normal_N[:, None] * np.asarray(e_n) - loads.chordwise_N[:, None] * np.asarray(e_c)

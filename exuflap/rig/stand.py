@@ -339,17 +339,7 @@ class Rig:
 
 
 # ------------------------------------------------------------------------------------------------
-# Drive schedules (symbolic C++ offset functions; also plain-float versions for checks)
-
-
-def crank_schedule(t, omega, T):
-    """Crank angle increment psi(t) - psi_0: speed omega s(t/T) with the C2 smooth step
-    s(x) = 10x^3 - 15x^4 + 6x^5 (speed, acceleration and jerk continuous), then omega t - psi_0."""
-    t = np.asarray(t, float)
-    if T <= 0.0:
-        return omega * t
-    x = np.clip(t / T, 0.0, 1.0)
-    return np.where(t < T, omega * T * x ** 4 * (2.5 - 3.0 * x + x * x), omega * (t - 0.5 * T))
+# Drive schedules (symbolic C++ offset functions; the sinusoid's plain-float twin for checks)
 
 
 def sinusoid_schedule(t, omega, theta_1, T):
