@@ -72,10 +72,8 @@ def preflight(cfg: RunConfig, source=None):
     crank-rocker must exist for the requested flapping (Grashof; engineer C's synthesis).
     A message without a file gets ``source`` (the run file) so it names the file too."""
     if cfg.motion.kind == "flap" and cfg.motion.drive == "crank-rocker":
-        try:
-            from .rig.crank_rocker import CrankRocker
-        except ImportError:  # pragma: no cover - the rig package is part of exuflap
-            return
+        from .rig.crank_rocker import CrankRocker
+
         try:
             CrankRocker.from_config(cfg)
         except UserError as exc:

@@ -104,12 +104,12 @@ def load_sweep(path, overrides=None):
 
 
 def _cases(base, mode, flat, source, base_dir):
+    from .cli import preflight
+
     cases = []
-    for i, ov in enumerate(case_overrides(mode, flat)):
+    for ov in case_overrides(mode, flat):
         label = "sweep case " + ", ".join(f"{k}={v!r}" for k, v in ov.items())
         cfg = build_case(base, ov, source, base_dir, label)
-        from .cli import preflight
-
         preflight(cfg, f"{source} ({label})" if source else label)
         cases.append((ov, cfg))
     return cases
