@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from ..aero.geometry import strip_layout
 from ..errors import SimulationError
 from .stand import build_rig
 
@@ -35,8 +36,9 @@ def strip_stations(cfg, coupling=None) -> np.ndarray:
     """Mid-strip stations from the wing root (0..half_span): the coupling's, or aero.strips equal strips."""
     if coupling is not None and hasattr(coupling, "strip_stations"):
         return np.asarray(coupling.strip_stations(), float)
-    n = cfg.aero.strips
-    return (np.arange(n) + 0.5) * (cfg.wing.half_span_m / n)
+    w = cfg.wing
+    y_mid = strip_layout(w.half_span_m, w.root_offset_m, w.chord_m, cfg.aero.strips)[0]
+    return y_mid - w.root_offset_m
 
 
 def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
