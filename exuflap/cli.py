@@ -288,10 +288,8 @@ def _cmd_info(a):
 
 
 def _cmd_identify(a):
-    try:
-        from .aero.identify import identify_file
-    except ImportError as exc:
-        raise UserError(f"identify is not available in this build: {exc}") from None
+    from .identify import identify_file
+
     try:
         d = identify_file(a.static_csv, a.wing, write_to=a.write)
     except ValueError as exc:  # StaticDataError: bad static CSV or wing file, names file and key

@@ -207,6 +207,12 @@ def atomic_dir(out_dir, fill):
     return out_dir
 
 
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_file(path, write):
     """``write(tmp_path)`` then rename over ``path`` (readers never see a half-written file)."""
     path = Path(path)
@@ -215,6 +221,8 @@ def atomic_file(path, write):
     os.close(fd)
     try:
         write(tmp)
+        # mkstemp makes the file private (0600); give it the mode a plain open() would have
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -326,7 +326,8 @@ def test_strip_layout_and_mean_incidence():
 
 
 def test_kernel_imports_neither_exudyn_nor_config():
-    """DESIGN.md import direction: exuflap/aero/*.py import only numpy/scipy/stdlib and aero itself."""
+    """DESIGN.md import direction: exuflap/aero/*.py import only numpy/scipy/stdlib and aero
+    itself, and touch no files (file handling is the edge's: exuflap.identify, results)."""
     import ast
     from pathlib import Path
     import exuflap.aero as pkg
@@ -342,6 +343,11 @@ def test_kernel_imports_neither_exudyn_nor_config():
             for name in names:
                 assert "exudyn" not in name and "config" not in name and not name.startswith(".."), \
                     f"{path.name} imports {name}"
+            for name in names:
+                assert name not in ("csv", "tempfile", "shutil", "pathlib", "tomllib", "tomli"), \
+                    f"{path.name} imports {name}: file handling belongs to the I/O edge"
+        calls = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+        assert "open" not in calls, f"{path.name} opens files"
 
 
 @pytest.mark.parametrize("model", ["mst", "mst-stall"])

@@ -140,7 +140,7 @@ def test_info_run_file_mechanism_and_table(tmp_path, capsys):
 
 
 def test_identify_recovers_the_parameters_of_a_known_polar(tmp_path, capsys):
-    ident = pytest.importorskip("exuflap.aero.identify", reason="identify (engineer A) not available")
+    from exuflap.aero import identify as ident
     from exuflap.aero.params import AeroOptions
 
     truth = ident.params_from_wing_table({"eta_s": 0.3, "cd_friction": 0.02})

@@ -1,12 +1,13 @@
-"""Identification (exuflap.aero.identify): synthetic round trips, CSV and wing-file handling."""
+"""Identification: the kernel's fit (exuflap.aero.identify) in synthetic round trips, and the
+`exuflap identify` edge (exuflap.identify): CSV and wing-file handling."""
 import math
 import sys
 
 import numpy as np
 import pytest
 
-from exuflap.aero.identify import (StaticDataError, fit_static, identify_file, read_static_csv,
-                                   steady_polar)
+from exuflap.aero.identify import fit_static, steady_polar
+from exuflap.identify import StaticDataError, identify_file, read_static_csv
 from exuflap.aero.params import AeroOptions, AeroParams
 
 if sys.version_info >= (3, 11):

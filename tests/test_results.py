@@ -249,3 +249,24 @@ def test_run_plots_and_rig_figure(tmp_path):
     sel, ph = last_cycle(cols, T)
     assert ph[0] == pytest.approx(0.0, abs=1e-9) and ph[-1] == pytest.approx(1.0, abs=1e-12)
     assert cols["time_s"][sel][0] == pytest.approx(cols["time_s"][-1] - T, abs=1e-9)
+
+
+def test_atomic_file_has_the_mode_of_a_plain_open(tmp_path):
+    """The temporary file behind an atomic write is private (mkstemp, 0600); the renamed file
+    gets what ``open()`` would give under the process umask, and a failed write leaves nothing."""
+    import os
+    from exuflap.results import atomic_file
+
+    old = os.umask(0o022)
+    try:
+        p = atomic_file(tmp_path / "a.txt", lambda tmp: Path(tmp).write_text("x"))
+        assert p.read_text() == "x" and (p.stat().st_mode & 0o777) == 0o644
+
+        def fail(tmp):
+            Path(tmp).write_text("half")
+            raise RuntimeError("disk full")
+        with pytest.raises(RuntimeError):
+            atomic_file(tmp_path / "b.txt", fail)
+        assert sorted(q.name for q in tmp_path.iterdir()) == ["a.txt"]
+    finally:
+        os.umask(old)
