@@ -207,22 +207,16 @@ class StripCoupling:
             return True
         loads0 = self._last[0]
         wings = self.wings
-        X = [w._strip_kin(mbs) for w in wings]
-        nm = wings[0]._Psi_s.shape[1]
+        X = [w.strip_rows(mbs) for w in wings]
+        nm = wings[0].n_modes
         dq = 1e-3
-        rows, sides = [], []
-        # [x, u_t, u_tt] blocks of the wing's (9, 9) map to [P, V, A] (FFRFWing._strip_kin):
-        # a change dq_j of q, q_t or q_tt moves the rows by Psi_j dq_j @ B[block]
         # (the aerodynamic stiffness, d/dq, was tried and made no difference)
-        blocks = {"vel": slice(3, 6), "acc": slice(6, 9)}
-        for kind in ("base", "acc", "vel"):
-            for j in range(1 if kind == "base" else nm):
-                for w, Xw in zip(wings, X):
-                    if kind == "base":
-                        rows.append(Xw)
-                    else:
-                        rows.append(Xw + (w._Psi_s[:, j].reshape(-1, 3) * dq) @ w._last_B[blocks[kind]])
-                    sides.append(w.side)
+        d_vel, d_acc = zip(*(w.mode_row_changes(dq) for w in wings))
+        rows = list(X)
+        for d in (d_acc, d_vel):
+            for j in range(nm):
+                rows.extend(Xw + dw[j] for Xw, dw in zip(X, d))
+        sides = [w.side for w in wings] * (1 + 2 * nm)
         st = _sections_from_rows(rows, sides)
         ncp = 1 + 2 * nm
         kin = kinematics.section_kinematics(self.air_velocity, st.v_le, st.a_le, st.e_c, st.e_n,
@@ -243,7 +237,7 @@ class StripCoupling:
         f_le = f_le.reshape(ncp, nw, n, 3)
         f_te = f_te.reshape(ncp, nw, n, 3)
         for i, w in enumerate(wings):
-            Q = np.array([w.modal_force(f_le[c, i], f_te[c, i], w._last_R) for c in range(ncp)])
+            Q = np.array([w.modal_force(f_le[c, i], f_te[c, i]) for c in range(ncp)])
             M = -(Q[1:1 + nm] - Q[0]).T / dq
             D = -(Q[1 + nm:] - Q[0]).T / dq
             w.set_aero_matrices(M, D)

@@ -503,7 +503,7 @@ def test_ffrf_strip_rows_equal_edge_node_interpolation_and_wings_read_together()
     for w in ws:
         P, V, A = w._edge_kin(mbs)
         X_edge = w._W @ np.hstack([P, V, A])
-        X = w._strip_kin(mbs)
+        X = w.strip_rows(mbs)
         assert np.abs(X).max() > 1.0, "the state moves"
         assert np.allclose(X, X_edge, rtol=0, atol=1e-12 * np.abs(X_edge).max()), "Psi_s product = W @ edge nodes"
     both = wings.section_states(ws, mbs)

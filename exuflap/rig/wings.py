@@ -787,7 +787,7 @@ class FFRFWing(WingModel):
             A = a0 + (_cross(al, x) + _cross(om, wx) + 2.0 * _cross(om, ut) + utt) @ R.T
         return P, V, A
 
-    def _strip_kin(self, mbs):
+    def strip_rows(self, mbs):
         """[P, V, A] (3n, 9) of the strip rows of W (LE points, TE points, span tangents), global.
 
         Same values as ``W @ [P, V, A]`` of the edge nodes (``_edge_kin``), by linearity: local
@@ -814,7 +814,7 @@ class FFRFWing(WingModel):
         X[:, 0:3] += self._x_s
         RSw = R @ Sw
         B = np.zeros((9, 9))
-        self._last_R, self._last_B = R, B          # for the coupling's modal load derivatives
+        self._last_R, self._last_B = R, B          # for mode_row_changes / modal_force
         B[0:3, 0:3] = B[3:6, 3:6] = B[6:9, 6:9] = R.T
         B[0:3, 3:6] = RSw.T
         B[0:3, 6:9] = (R @ (Sa + Sw @ Sw)).T
@@ -824,7 +824,7 @@ class FFRFWing(WingModel):
         return out
 
     def section_state(self, mbs) -> SectionState:
-        return _sections_from_rows([self._strip_kin(mbs)], [self.side])
+        return _sections_from_rows([self.strip_rows(mbs)], [self.side])
 
     def apply_strip_loads(self, mbs, f_le, f_te, same_iterate=False):
         """``same_iterate=True``: the state was read by section_state / section_states for this
@@ -855,8 +855,24 @@ class FFRFWing(WingModel):
             Q = Q + self._M_aero @ Qr[:, 2] + self._D_aero @ Qr[:, 1]
         mbs.SetObjectParameter(self.modal_force_object, "forceVector", Q)
 
-    def modal_force(self, f_le, f_te, R):
-        """Modal generalized forces sum Psi_s,i^T R^T f_i of strip point forces (frame rotation R)."""
+    @property
+    def n_modes(self) -> int:
+        """Number of modal coordinates q of the reduced (Craig-Bampton) wing."""
+        return self._Psi_s.shape[1]
+
+    def mode_row_changes(self, dq):
+        """Changes of the last :meth:`strip_rows` read when one modal velocity or acceleration
+        moves by ``dq``: ``(d_vel, d_acc)``, each (n_modes, 3n, 9); copy j moves q_t,j
+        (q_tt,j). By linearity of the rows in [q_t, q_tt] (see strip_rows):
+        d[P, V, A] = (Psi_s,j dq) @ B[block], block = the u_t or u_tt rows of B."""
+        B = self._last_B
+        P = self._Psi_s.reshape(-1, 3, self.n_modes) * dq           # (3n, 3, nm)
+        return (np.einsum("rcm,ck->mrk", P, B[3:6]), np.einsum("rcm,ck->mrk", P, B[6:9]))
+
+    def modal_force(self, f_le, f_te, R=None):
+        """Modal generalized forces sum Psi_s,i^T R^T f_i of strip point forces (frame rotation
+        R; default: that of the last strip_rows read)."""
+        R = self._last_R if R is None else R
         return (np.concatenate([f_le, f_te]) @ R).ravel() @ self._Psi_pts
 
     def set_aero_matrices(self, M, D):
@@ -920,7 +936,7 @@ def _rowdot(a, b):
 
 
 def _sections_from_rows(rows, sides) -> SectionState:
-    """Section states of one or more plate wings from their strip rows (``FFRFWing._strip_kin``).
+    """Section states of one or more plate wings from their strip rows (``FFRFWing.strip_rows``).
 
     ``rows``: list of (3n_i, 9) arrays [P, V, A] of the LE points, TE points and span tangents
     (LE + TE line differences) of wing i; ``sides``: the wings' sides. Strips come out in wing
@@ -968,7 +984,7 @@ def section_states(wings, mbs) -> SectionState:
     concatenated.
     """
     if wings and all(isinstance(w, FFRFWing) for w in wings):
-        return _sections_from_rows([w._strip_kin(mbs) for w in wings], [w.side for w in wings])
+        return _sections_from_rows([w.strip_rows(mbs) for w in wings], [w.side for w in wings])
     sts = [w.section_state(mbs) for w in wings]
     if len(sts) == 1:
         return sts[0]
