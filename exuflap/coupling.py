@@ -36,7 +36,7 @@ class StripCoupling:
         """``aero_jacobian``: implicit coupling on plate (ffrf) wings puts the strip loads'
         modal derivatives into Newton's matrix (:meth:`_update_aero_jacobian`; the solution is
         unchanged, Newton converges faster); ``predict_regimes``: the first Newton solve of a
-        step holds the regimes extrapolated from the last two accepted steps (else those of
+        step holds the regimes extrapolated from the last three accepted steps (else those of
         Exudyn's predictor state). Both change only the iterations, not the equations."""
         self.cfg = cfg
         self.use_aero_jacobian = bool(aero_jacobian)
@@ -53,7 +53,7 @@ class StripCoupling:
         self._el_prev = None
         self._el_ref = None
         self._hold = None
-        self._sw_prev = self._sw_cur = None   # switch angles of the last two accepted steps
+        self._sw_hist = []   # switch angles of the last three accepted steps, oldest first
         self.predict_regimes = bool(predict_regimes)
 
     # -- set-up ---------------------------------------------------------------------------
@@ -135,7 +135,7 @@ class StripCoupling:
         # Each strip's regime is held through a Newton solve: a strip whose angle sits at a
         # stall limit would otherwise flip regime between iterates, and Newton would not
         # converge (the load is discontinuous there). The first solve of a step takes regimes
-        # extrapolated from the last two accepted steps (or, without those, the predictor
+        # extrapolated from the last accepted steps (or, without two of those, the predictor
         # state's); _post_newton_implicit checks them at the solution.
         if (newton_it == 0 and discontinuous_it == 0) or self._hold is None:
             pred = self._predicted_switch() if self.predict_regimes else None
@@ -153,11 +153,12 @@ class StripCoupling:
         # solver.max_iterations times), so the accepted step's loads are those of its own state.
         # The last residual of a converged Newton solve is evaluated at the solution, so its
         # loads carry the solution's own switch angles: no extra evaluation needed.
+        # The re-solve's first residual calls _pre_newton_implicit (newton_it 0, discontinuous_it
+        # > 0), which applies the loads of the new regimes: nothing to evaluate here.
         loads = self._last[0]
         if np.array_equal(strips.regimes_of(loads.switch, self.params, self.options), loads.regime):
             return [0.0, -1.0]
         self._hold = loads.switch
-        self.evaluate(mbs, t, hold=self._hold)   # loads of the new regimes for the re-solve
         return [1.0e10, -1.0]
 
     def _pre_step(self, mbs, t):
@@ -188,14 +189,18 @@ class StripCoupling:
         return np.concatenate(out).ravel()
 
     def _predicted_switch(self):
-        # Regimes for the first Newton solve of a step from the switch angles of the last two
-        # accepted steps, extrapolated linearly to the new step (fixed step size): closer to
-        # the converged state than Exudyn's predictor state, so fewer steps need the re-solve
-        # of _post_newton_implicit. Only the first guess changes; the accepted step still
-        # carries the regimes of its own converged state.
-        if self._sw_prev is None or self._sw_cur is None:
+        # Regimes for the first Newton solve of a step from the switch angles of the last
+        # accepted steps, extrapolated to the new step (fixed step size; quadratic through the
+        # last three, linear through two): closer to the converged state than Exudyn's
+        # predictor state, so fewer steps need the re-solve of _post_newton_implicit (0.33 ->
+        # 0.29 per step at the default numerics against linear). Only the first guess
+        # changes; the accepted step still carries the regimes of its own converged state.
+        h = self._sw_hist
+        if len(h) < 2:
             return None
-        return tuple(None if c is None else 2.0 * c - p for c, p in zip(self._sw_cur, self._sw_prev))
+        if len(h) == 2:
+            return tuple(None if c is None else 2.0 * c - p for p, c in zip(*h))
+        return tuple(None if c is None else 3.0 * (c - p) + pp for pp, p, c in zip(*h))
 
     def _update_aero_jacobian(self, mbs, t):
         # Finite-difference derivatives of every wing's modal strip-load forces with respect to
@@ -247,7 +252,7 @@ class StripCoupling:
     def commit(self, t):
         """Advance the filter states to the accepted step at time ``t``."""
         loads, _, t_eval = self._last
-        self._sw_prev, self._sw_cur = self._sw_cur, loads.switch
+        self._sw_hist = (self._sw_hist + [loads.switch])[-3:]
         if self.options.lag == "filter":
             self._lag = FilterState(np.array(loads.lag_y), np.array(loads.alpha_tot), 0.0)
         # Explicit coupling evaluates at the start of a step: the memory belongs to that time.

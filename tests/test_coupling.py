@@ -176,8 +176,8 @@ def test_aero_jacobian_changes_newton_iterations_not_results():
 
 
 def test_extrapolated_regimes_fewer_resolves_same_cycle_means():
-    """The first regime guess of a step extrapolated from the last two accepted steps needs
-    fewer re-solves than the predictor state's regimes. Both accept only self-consistent steps;
+    """The first regime guess of a step extrapolated from the last accepted steps (quadratic
+    through three) needs fewer re-solves than the predictor state's regimes. Both accept only self-consistent steps;
     where a strip's switch angle crosses a stall limit within a step, the held regimes of both
     neighbouring steps can be self-consistent, so the switch can move by one step: the cycle
     means agree to 0.5 % (measured 0.17 %; 12 strips per wing, 2 ms steps), not to the Newton
@@ -191,6 +191,36 @@ def test_extrapolated_regimes_fewer_resolves_same_cycle_means():
         m0, m1 = _stats(cfg, c0, key)[0], _stats(cfg, c1, key)[0]
         amp = _stats(cfg, c0, key)[1]
         assert abs(m1 - m0) < 5e-3 * max(abs(m0), 0.01 * amp), f"{key} mean {m1} vs {m0}"
+
+
+def test_accepted_steps_carry_the_loads_of_their_own_state():
+    """Implicit coupling at the run defaults (1/256 s, Newton 1e-4; ffrf, MST-Stall, 20 strips):
+    at every accepted step a fresh evaluation of the strips at the converged state (no regimes
+    held) gives the same regimes as the held ones, and the same strip normal forces to 1e-12
+    relative -- the re-solve of a step whose regimes changed really ran with the new regimes'
+    loads. At least one step must have needed a re-solve, or the check proves nothing."""
+    from exuflap.coupling import StripCoupling
+    from exuflap.rig.solver import simulate_rig
+
+    class Checked(StripCoupling):
+        bad, steps = [], 0
+
+        def record(self, mbs, t):
+            if t > 0.0:
+                held = self._last[0]
+                fresh = self.evaluate(mbs, t)      # same state, same lag memory, nothing held
+                scale = np.abs(held.normal_N).max() + 1e-30
+                if (not np.array_equal(fresh.regime, held.regime)
+                        or np.abs(fresh.normal_N - held.normal_N).max() > 1e-12 * scale):
+                    self.bad.append(t)
+                Checked.steps += 1
+            return super().record(mbs, t)
+
+    cfg = RunConfig().with_overrides({"solver.cycles": 1.0, "output.plots": False})
+    _, (_, mbs, _) = simulate_rig(cfg, Checked(cfg), return_system=True)
+    assert mbs.sys["dynamicSolver"].it.discontinuousIterationsCount > 0
+    assert Checked.steps == round(cfg.end_time_s / cfg.solver.step_s)
+    assert Checked.bad == [], f"steps whose loads are not their own state's: t = {Checked.bad[:5]}"
 
 
 def test_newmark_and_generalized_alpha_agree_on_the_default_case():
