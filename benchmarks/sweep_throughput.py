@@ -4,7 +4,7 @@ Runs ``exuflap sweep FILE --jobs N --out <fresh temp dir> --no-plots`` through t
 timing includes what a user waits for: process start, imports, model builds, the runs and the
 output files) for each N of ``--jobs`` and prints one JSON object per line:
   {"benchmark": "sweep_throughput", "jobs": N, "cases": ..., "wall_s": ..., "cases_per_minute": ...,
-   "speedup_vs_1": ..., "machine": ...}
+   "speedup_vs_1": ..., "ideal_speedup": ..., "share_of_ideal": ..., "machine": ...}
 A fresh output folder per run: a sweep skips cases whose folders already hold the same config.
 Default file: the paper's pitch sweep (runs/paper-pitch-sweep.toml, 5 cases). The 2-process
 goal is a speed-up of at least 1.8; on a shared 2-core machine other load eats into it.
@@ -77,6 +77,9 @@ def main(argv=None):
                "ideal_speedup": round(n_cases / -(-n_cases // jobs), 3) if n_cases else None,
                "cases_per_minute": round(60.0 * n_cases / wall, 2) if n_cases else None,
                "speedup_vs_1": round(walls[1] / wall, 3) if 1 in walls else None,
+               # the speed-up as a share of what whole cases on N workers allow at most
+               "share_of_ideal": (round(walls[1] / wall / (n_cases / -(-n_cases // jobs)), 3)
+                                  if 1 in walls and n_cases else None),
                "exit_code": proc.returncode, "machine": machine}
         if proc.returncode != 0:
             rec["stderr_tail"] = proc.stderr[-500:]
