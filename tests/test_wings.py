@@ -488,7 +488,8 @@ def test_plate_shear_modulus_sets_torsion_only():
 def test_ffrf_strip_rows_equal_edge_node_interpolation_and_wings_read_together():
     """The ffrf strip points come from the frame and the modal coordinates by one product with
     Psi_s = W Psi_edge: equal (1e-12 of the largest value) to interpolating the edge nodes'
-    own motion with W; both wings read together (section_states) = each wing read alone."""
+    own motion with W; both wings read together (section_states) = each wing read alone; the
+    momentum rate from the modal mass sums = the per-node sum (1e-12)."""
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     nb = mbs.AddNode(ii.NodeRigidBodyRotVecLG(referenceCoordinates=[0.0] * 6,
@@ -506,6 +507,10 @@ def test_ffrf_strip_rows_equal_edge_node_interpolation_and_wings_read_together()
         X = w.strip_rows(mbs)
         assert np.abs(X).max() > 1.0, "the state moves"
         assert np.allclose(X, X_edge, rtol=0, atol=1e-12 * np.abs(X_edge).max()), "Psi_s product = W @ edge nodes"
+    for w in ws:   # momentum rate from the mass-weighted modal sums = the sum over every node
+        _, A = w._all_kin(mbs, True)
+        full = w.M_w.sum(0) @ A
+        assert np.abs(full).max() > 0.1 and np.abs(w.momentum_rate(mbs) - full).max() < 1e-12 * np.abs(full).max()
     both = wings.section_states(ws, mbs)
     alone = [w.section_state(mbs) for w in ws]
     for k in wings.SectionState.__dataclass_fields__:

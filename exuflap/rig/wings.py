@@ -923,8 +923,22 @@ class FFRFWing(WingModel):
         return V, A
 
     def momentum_rate(self, mbs) -> np.ndarray:
-        _, A = self._all_kin(mbs, True)
-        return self.M_w.sum(0) @ A
+        """Rate of the wing's linear momentum, sum_i m_i a_i over the mesh nodes (m_i = column
+        sums of M_w). The node acceleration a_i = a0 + R (S(al) + S(om)^2) x_i + 2 R S(om) u_t,i
+        + R u_tt,i is linear in x_i = x_ref,i + Psi_i q, u_t,i = Psi_i q_t, u_tt,i = Psi_i q_tt,
+        so the sum needs only the mass-weighted sums m, sum m_i x_ref,i and sum m_i Psi_i
+        (3 x modes, built once): O(modes) per call instead of every node's motion."""
+        if not hasattr(self, "_m_sums"):
+            m = self.M_w.sum(0)
+            self._m_sums = (float(m.sum()), m @ self.x_ref,
+                            np.einsum("i,icm->cm", m, self.Psi.reshape(len(m), 3, -1)))
+        m_tot, m_x, m_Psi = self._m_sums
+        p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, True)
+        X1 = m_x + m_Psi @ q                       # sum m_i x_i (frame axes)
+        U1 = m_Psi @ qt
+        Sw = _skew(om)
+        local = (_skew(al) + Sw @ Sw) @ X1 + 2.0 * (Sw @ U1) + m_Psi @ qtt
+        return m_tot * a0 + R @ local
 
     def kinetic_energy(self, mbs) -> float:
         V, _ = self._all_kin(mbs, False)
