@@ -31,6 +31,22 @@ def _plt():
     return plt
 
 
+def warm_up():
+    """Import pyplot and draw one throwaway figure (backend, fonts, text layout): what makes a
+    process's first plot slow (about 0.5 s here, against 0.1 s for the next). A sweep calls this
+    on a core its workers leave idle in their last round, so its final plot is quick."""
+    import io
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(2, 2))
+    ax.plot([0.0, 1.0], [0.0, 1.0], "o-", label="x")
+    ax.set_xlabel("x")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(io.BytesIO(), format="png", dpi=30)
+    plt.close(fig)
+
+
 def last_cycle(columns: dict, period_s: float):
     """Indices of the last full cycle and its phase 0..1 (phase 0 = start of that cycle)."""
     t = np.asarray(columns["time_s"], dtype=float)

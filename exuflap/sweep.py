@@ -279,11 +279,21 @@ def run_sweep(base, mode, flat, cases, out_dir, *, jobs=1, scheduler=None, plots
         else:
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
+            workers = min(jobs, len(unique))
             with _single_threaded_children(), ProcessPoolExecutor(
-                    max_workers=min(jobs, len(unique)), mp_context=_mp_context()) as pool:
+                    max_workers=workers, mp_context=_mp_context()) as pool:
                 futs = {pool.submit(run_case, d, cdir, plots, runner): rec for rec, d, cdir in unique}
+                left, warmed = len(futs), not sweep_plot
                 for f in as_completed(futs):
                     done(futs[f], f.result())
+                    left -= 1
+                    if not warmed and 0 < left < workers:
+                        # From here on a worker has no case: start the sweep plot's matplotlib
+                        # on that core now rather than after the last case.
+                        from .plots import warm_up
+
+                        warm_up()
+                        warmed = True
     finally:
         bar.close()
     write_sweep_csv(csv_path, keys, records)
