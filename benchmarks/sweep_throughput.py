@@ -5,11 +5,12 @@ timing includes what a user waits for: process start, imports, model builds, the
 output files) for each N of ``--jobs`` and prints one JSON object per line:
   {"benchmark": "sweep_throughput", "jobs": N, "cases": ..., "wall_s": ..., "cases_per_minute": ...,
    "speedup_vs_1": ..., "ideal_speedup": ..., "share_of_ideal": ..., "machine": ...}
-A fresh output folder per run: a sweep skips cases whose folders already hold the same config.
+Best of ``--repeat`` interleaved rounds (the machine is shared and noisy). A fresh output
+folder per run: a sweep skips cases whose folders already hold the same config.
 Default file: the paper's pitch sweep (runs/paper-pitch-sweep.toml, 5 cases). The 2-process
 goal is a speed-up of at least 1.8; on a shared 2-core machine other load eats into it.
 
-Run:  python3 benchmarks/sweep_throughput.py [--file runs/paper-pitch-sweep.toml] [--jobs 1,2]
+Run:  python3 benchmarks/sweep_throughput.py [--file runs/paper-pitch-sweep.toml] [--jobs 1,2] [--repeat 3]
       [--pitches N] [--set KEY=VALUE ...] [--root PATH]
 5 equal cases on 2 workers take 3 rounds, so their speed-up is at most 5/3 = 1.67 (reported as
 ``ideal_speedup``); ``--pitches 10`` runs 10 pitch angles for the throughput of 2 busy workers.
@@ -42,6 +43,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--file", default=os.path.join(HERE, "..", "runs", "paper-pitch-sweep.toml"))
     ap.add_argument("--jobs", default="1,2")
+    ap.add_argument("--repeat", type=int, default=3, help="rounds over the process counts; best round each")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--root", default=os.path.join(HERE, ".."))
     ap.add_argument("--pitches", type=int, default=0,
@@ -59,30 +61,39 @@ def main(argv=None):
     env = dict(os.environ)
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
     machine = _machine()
-    walls = {}
-    for jobs in [int(j) for j in args.jobs.split(",") if j]:
-        with tempfile.TemporaryDirectory(prefix="exuflap-sweep-") as out:
-            cmd = [sys.executable, "-m", "exuflap", "sweep", os.path.abspath(args.file), "--jobs", str(jobs),
-                   "--out", out, "--no-plots"]
-            for s in args.set:
-                cmd += ["--set", s]
-            t0 = time.perf_counter()
-            proc = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True)
-            wall = time.perf_counter() - t0
-        walls[jobs] = wall
+    job_list = [int(j) for j in args.jobs.split(",") if j]
+    walls, codes = {j: [] for j in job_list}, {}
+    # Rounds interleave the process counts (1, 2, 1, 2, ...) so that a slow spell of the shared
+    # machine hits both; each count reports its best round.
+    for _ in range(max(1, args.repeat)):
+        for jobs in job_list:
+            with tempfile.TemporaryDirectory(prefix="exuflap-sweep-") as out:
+                cmd = [sys.executable, "-m", "exuflap", "sweep", os.path.abspath(args.file), "--jobs", str(jobs),
+                       "--out", out, "--no-plots"]
+                for s in args.set:
+                    cmd += ["--set", s]
+                t0 = time.perf_counter()
+                proc = subprocess.run(cmd, env=env, cwd=root, capture_output=True, text=True)
+                walls[jobs].append(time.perf_counter() - t0)
+            if proc.returncode != 0 or jobs not in codes:
+                codes[jobs] = (proc.returncode, proc.stderr[-500:])
+    best = {j: min(w) for j, w in walls.items()}
+    for jobs in job_list:
+        wall = best[jobs]
         rec = {"benchmark": "sweep_throughput",
                "file": os.path.basename(args.file) if tmp_file else os.path.relpath(os.path.abspath(args.file), root),
                "jobs": jobs, "cases": n_cases, "wall_s": round(wall, 2),
+               "wall_s_rounds": [round(w, 2) for w in walls[jobs]],
                # equal cases on N workers: ceil(cases / N) rounds, so at most cases / rounds
                "ideal_speedup": round(n_cases / -(-n_cases // jobs), 3) if n_cases else None,
                "cases_per_minute": round(60.0 * n_cases / wall, 2) if n_cases else None,
-               "speedup_vs_1": round(walls[1] / wall, 3) if 1 in walls else None,
+               "speedup_vs_1": round(best[1] / wall, 3) if 1 in best else None,
                # the speed-up as a share of what whole cases on N workers allow at most
-               "share_of_ideal": (round(walls[1] / wall / (n_cases / -(-n_cases // jobs)), 3)
-                                  if 1 in walls and n_cases else None),
-               "exit_code": proc.returncode, "machine": machine}
-        if proc.returncode != 0:
-            rec["stderr_tail"] = proc.stderr[-500:]
+               "share_of_ideal": (round(best[1] / wall / (n_cases / -(-n_cases // jobs)), 3)
+                                  if 1 in best and n_cases else None),
+               "exit_code": codes[jobs][0], "machine": machine}
+        if codes[jobs][0] != 0:
+            rec["stderr_tail"] = codes[jobs][1]
         print(json.dumps(rec), flush=True)
     if tmp_file:
         os.unlink(tmp_file)
