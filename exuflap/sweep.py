@@ -119,6 +119,11 @@ def _cases(base, mode, flat, source, base_dir):
 # Running one case (in any process)
 
 
+BROKEN_POOL = ("a worker process ended abruptly (a crash in the solver, the memory limit, or a script "
+               "that calls exuflap.sweep(jobs > 1) without an 'if __name__ == \"__main__\":' guard); "
+               "finished cases are kept: run the sweep again to retry this one")
+
+
 def _resolve_runner(spec: str):
     mod, _, name = spec.partition(":")
     return getattr(importlib.import_module(mod), name)
@@ -278,6 +283,7 @@ def run_sweep(base, mode, flat, cases, out_dir, *, jobs=1, scheduler=None, plots
                 done(rec, run_case(d, cdir, plots, runner))
         else:
             from concurrent.futures import ProcessPoolExecutor, as_completed
+            from concurrent.futures.process import BrokenProcessPool
 
             workers = min(jobs, len(unique))
             with _single_threaded_children(), ProcessPoolExecutor(
@@ -285,7 +291,13 @@ def run_sweep(base, mode, flat, cases, out_dir, *, jobs=1, scheduler=None, plots
                 futs = {pool.submit(run_case, d, cdir, plots, runner): rec for rec, d, cdir in unique}
                 left, warmed = len(futs), not sweep_plot
                 for f in as_completed(futs):
-                    done(futs[f], f.result())
+                    try:
+                        res = f.result()
+                    except BrokenProcessPool:
+                        # A worker died (no Python exception to report): every case not yet
+                        # finished fails with the pool; the finished ones are kept.
+                        res = {"status": "failed", "error": BROKEN_POOL, "mean": {}}
+                    done(futs[f], res)
                     left -= 1
                     if not warmed and 0 < left < workers:
                         # From here on a worker has no case: start the sweep plot's matplotlib
@@ -326,7 +338,11 @@ def _run_dask(client, unique, plots, runner, done):
             # pure=False: every case is its own task even if two dicts were equal
             futs[client.submit(run_case, d, cdir, plots, runner, pure=False)] = rec
         for f in as_completed(list(futs)):
-            done(futs[f], f.result())
+            try:
+                res = f.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: the cluster lost the task's worker
+                res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "mean": {}}
+            done(futs[f], res)
     finally:
         client.close()
 

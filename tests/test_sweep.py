@@ -161,6 +161,37 @@ def test_a_failed_case_is_recorded_and_the_others_finish(tmp_path):
     assert sorted(x.name for x in out.iterdir() if x.name.startswith(".")) == []
 
 
+def crashing_runner(cfg, out_dir=None, plots=None):
+    """Stand-in simulate.run whose process dies for pitch 10, as a solver crash would."""
+    import os
+
+    if cfg.motion.pitch_deg == 10.0:
+        os._exit(3)
+    from exuflap.simulate import run
+
+    return run(cfg, out_dir, plots=plots)
+
+
+def test_a_dead_worker_fails_its_cases_not_the_sweep(tmp_path):
+    """A worker process that dies takes the process pool with it: the sweep still ends normally,
+    the unfinished cases are 'failed' with the reason (and the main-guard hint), no partial
+    folders are left, and running the sweep again finishes them."""
+    from exuflap.sweep import BROKEN_POOL
+
+    p = write_sweep(tmp_path, "motion.pitch_deg = [10.0, 0.0]\n")
+    out = tmp_path / "out"
+    res = sweep(p, out, jobs=2, runner=f"{__name__}:crashing_runner")
+    by_pitch = {r["overrides"]["motion.pitch_deg"]: r for r in res["records"]}
+    assert by_pitch[10.0]["status"] == "failed" and by_pitch[10.0]["error"] == BROKEN_POOL
+    assert all(r["status"] == "ok" or r["error"] == BROKEN_POOL for r in res["records"])
+    assert "__main__" in BROKEN_POOL and res["failed"] >= 1
+    rows = read_rows(out / "sweep.csv")
+    assert {r["status"] for r in rows} <= {"ok", "failed"} and len(rows) == 2
+    assert not (out / by_pitch[10.0]["case"]).exists()
+    again = sweep(p, out, jobs=2)
+    assert again["failed"] == 0 and {r["status"] for r in again["records"]} <= {"ok", "cached"}
+
+
 def test_cli_sweep_exit_codes(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     p = write_sweep(tmp_path, "motion.pitch_deg = [0.0, 20.0]\n", name="cli.toml")
