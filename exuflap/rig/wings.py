@@ -742,6 +742,10 @@ class FFRFWing(WingModel):
         self._Psi_pts = self._Psi_s[:6 * n]      # (2n*3, nm): LE then TE point rows
         self._x_pts = self._x_s[:2 * n]
         self._M_aero = self._D_aero = None
+        # node masses m_i (column sums of M_w) summed for momentum_rate: m, sum m_i x_ref,i,
+        # sum m_i Psi_i (3 x modes)
+        m = self.M_w.sum(0)
+        self._m_sums = (float(m.sum()), m @ self.x_ref, np.einsum("i,icm->cm", m, self.Psi.reshape(len(m), 3, -1)))
 
     def _frame(self, mbs, acc=True):
         exu = _exu()
@@ -927,11 +931,7 @@ class FFRFWing(WingModel):
         sums of M_w). The node acceleration a_i = a0 + R (S(al) + S(om)^2) x_i + 2 R S(om) u_t,i
         + R u_tt,i is linear in x_i = x_ref,i + Psi_i q, u_t,i = Psi_i q_t, u_tt,i = Psi_i q_tt,
         so the sum needs only the mass-weighted sums m, sum m_i x_ref,i and sum m_i Psi_i
-        (3 x modes, built once): O(modes) per call instead of every node's motion."""
-        if not hasattr(self, "_m_sums"):
-            m = self.M_w.sum(0)
-            self._m_sums = (float(m.sum()), m @ self.x_ref,
-                            np.einsum("i,icm->cm", m, self.Psi.reshape(len(m), 3, -1)))
+        (3 x modes, from build): O(modes) per call instead of every node's motion."""
         m_tot, m_x, m_Psi = self._m_sums
         p0, R, v0, om, a0, al, q, qt, qtt = self._frame(mbs, True)
         X1 = m_x + m_Psi @ q                       # sum m_i x_i (frame axes)
