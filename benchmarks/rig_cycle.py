@@ -6,7 +6,8 @@ One JSON object per line (like benchmarks/aero_kernel.py):
 for the default case (``RunConfig()``: ffrf wings, crank-rocker, load cells, 20 strips per wing,
 implicit coupling, ``solver.step_s``) and the variants explicit / iterative coupling, beam wing,
 half rig and the prescribed rigid analysis (``structure.model = 'none'``, no Exudyn), then
-  {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder
+  {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder,
+                                             and strip evaluations / regime re-solves per step
   {"benchmark": "rig_cycle_accuracy", ...}  mean load-cell forces (last cycle) of the default
                                              case at its step and at 2.5 ms against a fine-step
                                              reference (0.25 ms): the 1 % check
@@ -94,6 +95,20 @@ def _wrap(obj, name, clock, part):
     return orig
 
 
+def _count(obj, name, clock, key, when=lambda result: True):
+    """Count calls of obj.name (every call, nested ones too) into clock.counts[key]."""
+    orig = getattr(obj, name)
+    counts = clock.__dict__.setdefault("counts", {})
+
+    def counted(*a, **k):
+        out = orig(*a, **k)
+        if when(out):
+            counts[key] = counts.get(key, 0) + 1
+        return out
+    setattr(obj, name, counted)
+    return orig
+
+
 def run_case(cfg, clock=None, profile=False):
     """Simulate cfg; return (columns, wall per cycle after the first cycle, clock)."""
     from exuflap.rig import solver as S
@@ -121,6 +136,13 @@ def run_case(cfg, clock=None, profile=False):
             if hasattr(C.StripCoupling, nm):
                 restore.append((C.StripCoupling, nm, _wrap(C.StripCoupling, nm, clock, "coupling_total")))
         restore.append((C.StripCoupling, "record", _wrap(C.StripCoupling, "record", clock, "coupling_record")))
+        # deterministic work counters (no timing noise): strip evaluations, and regime re-solves
+        # (the post-Newton check asks for one by returning an error > 0)
+        restore.append((C.StripCoupling, "evaluate", _count(C.StripCoupling, "evaluate", clock, "evaluations")))
+        if hasattr(C.StripCoupling, "_post_newton_implicit"):
+            restore.append((C.StripCoupling, "_post_newton_implicit",
+                            _count(C.StripCoupling, "_post_newton_implicit", clock, "resolves",
+                                   when=lambda r: r[0] > 0.0)))
         _wrap(S._Recorder, "__call__", clock, "recorder_total")
     try:
         cols = simulate_columns(cfg)
@@ -184,7 +206,9 @@ def main(argv=None):
         cfg = _replace(base, solver={"cycles": args.cycles}, output={"plots": False})
         clock = _Clock()
         t0 = time.perf_counter()
-        _, per_cycle, clock = run_case(cfg, clock, profile=True)
+        cols, per_cycle, clock = run_case(cfg, clock, profile=True)
+        steps = len(cols["time_s"]) - 1
+        counts = getattr(clock, "counts", {})
         wall = clock.stamps[-1][1] - clock.stamps[0][1]      # the solve (after model build)
         kern = clock.parts.get("kernel", 0.0)
         coup = clock.parts.get("coupling_total", 0.0) + clock.parts.get("coupling_record", 0.0) - kern
@@ -195,6 +219,8 @@ def main(argv=None):
             "build_s": round(clock.stamps[0][1] - t0, 3),
             "share_exudyn": round(exu_t / wall, 3), "share_coupling_adapter": round(coup / wall, 3),
             "share_kernel": round(kern / wall, 3), "share_recorder": round(rec / wall, 3),
+            "evaluations_per_step": round(counts.get("evaluations", 0) / steps, 3),
+            "resolves_per_step": round(counts.get("resolves", 0) / steps, 3),
             "note": "Exudyn = solve wall time minus Python time in the coupling, kernel and recorder",
             "machine": machine}), flush=True)
 
