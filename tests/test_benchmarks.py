@@ -1,0 +1,55 @@
+"""The benchmark scripts run and print what their docstrings promise (tiny settings; no timing
+is asserted: speed is measured by running them, never in tests)."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _lines(script, *args):
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args], cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return [json.loads(line) for line in out.stdout.splitlines() if line.strip()]
+
+
+def test_aero_kernel_benchmark():
+    rows = _lines("aero_kernel.py", "--repeat", "1")
+    assert {(r["lag"], r["strips"]) for r in rows} == {(lag, n) for lag in ("fixed-k", "filter") for n in (20, 200, 20000)}
+    assert all(r["unit"] == "strips/s" and r["value"] > 0 for r in rows)
+
+
+def test_rig_cycle_benchmark_lines_and_work_counters():
+    """Default + prescribed variants and the profile line: the default is its own reference
+    (ratio 1), the shares add up to 1, and the work counters are those of the implicit
+    coupling: more than one evaluation per step (Newton), fewer than one re-solve per step."""
+    rows = _lines("rig_cycle.py", "--variants", "default,prescribed", "--repeat", "1", "--cycles", "1.5",
+                  "--no-accuracy")
+    var = {r["variant"]: r for r in rows if r["benchmark"] == "rig_cycle"}
+    assert set(var) == {"default", "prescribed"} and var["default"]["ratio_to_reference"] == 1.0
+    assert var["default"]["wall_s_per_cycle"] > 0 and "cores" in var["default"]["machine"]
+    prof = next(r for r in rows if r["benchmark"] == "rig_cycle_profile")
+    shares = sum(prof[k] for k in ("share_exudyn", "share_coupling_adapter", "share_kernel", "share_recorder"))
+    assert shares == pytest.approx(1.0, abs=0.005)
+    assert 2.0 < prof["evaluations_per_step"] < 15.0 and 0.0 <= prof["resolves_per_step"] < 1.0
+
+
+def test_coupling_evaluate_benchmark_pieces():
+    rows = _lines("coupling_evaluate.py", "--calls", "20", "--repeat", "1")
+    pieces = [r["piece"] for r in rows]
+    assert pieces[0] == "evaluate (all)" and "kernel strips.evaluate" in pieces and rows[0]["share_of_evaluate"] == 1.0
+    assert rows[0]["strips"] == 40 and all(r["us_per_call"] > 0 for r in rows)
+
+
+def test_sweep_throughput_benchmark_on_the_example_sweep():
+    """Through the CLI with 1 and 2 processes: both exit 0, the 6-case example sweep's bound for
+    2 workers is 2, and the speed-up is reported against the 1-process run."""
+    rows = _lines("sweep_throughput.py", "--file", str(ROOT / "runs" / "example-sweep.toml"), "--repeat", "1")
+    by = {r["jobs"]: r for r in rows}
+    assert set(by) == {1, 2} and all(r["exit_code"] == 0 and r["cases"] == 6 for r in rows)
+    assert by[1]["speedup_vs_1"] == 1.0 and by[2]["ideal_speedup"] == 2.0
+    assert by[2]["speedup_vs_1"] == pytest.approx(by[1]["wall_s"] / by[2]["wall_s"], rel=0.05)  # walls printed to 0.01 s
