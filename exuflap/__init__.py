@@ -18,3 +18,16 @@ from .config import RunConfig, load_run, load_wing  # noqa: E402,F401
 from .errors import SimulationError, UserError  # noqa: E402,F401
 from .cli import info, run  # noqa: E402,F401  (Python API = the CLI commands)
 from . import compare, sweep  # noqa: E402,F401  (callable modules: exuflap.sweep(...), exuflap.compare(...))
+
+
+def __getattr__(name):
+    # exuflap.identify(...) and exuflap.plot(DIR), the other two commands, load on first use
+    # (they pull in the fitting and the result machinery that `exuflap --help` does not need)
+    if name == "identify":
+        import importlib
+
+        return importlib.import_module(__name__ + ".identify")   # a callable module, as exuflap.sweep
+    if name == "plot":
+        from .plots import plot_dir
+        return plot_dir
+    raise AttributeError(f"module 'exuflap' has no attribute {name!r}")

@@ -288,14 +288,9 @@ def _cmd_info(a):
 
 
 def _cmd_identify(a):
-    from .identify import identify_file
+    from .identify import identify
 
-    try:
-        d = identify_file(a.static_csv, a.wing, write_to=a.write)
-    except ValueError as exc:  # StaticDataError: bad static CSV or wing file, names file and key
-        if not hasattr(exc, "file"):
-            raise
-        raise UserError(getattr(exc, "message", str(exc)), file=exc.file, key=getattr(exc, "key", None)) from None
+    d = identify(a.static_csv, a.wing, write=a.write)   # bad files: UserError naming file and key
     print(json.dumps(_jsonable(d), indent=1))
     return 0
 

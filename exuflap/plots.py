@@ -189,7 +189,8 @@ def read_sweep_csv(path):
 
 
 def plot_dir(path) -> list:
-    """Redraw the plots of a run folder or a sweep folder from its files."""
+    """Redraw the plots of a run folder or a sweep folder from its files (``exuflap plot DIR``;
+    Python API ``exuflap.plot(DIR)``); returns the PNG paths."""
     path = Path(path)
     if not path.is_dir():
         raise UserError("no such folder" if not path.exists() else "not a folder", file=path)

@@ -158,6 +158,11 @@ def test_identify_recovers_the_parameters_of_a_known_polar(tmp_path, capsys):
     assert main(["identify", str(tmp_path / "missing.csv"), "--wing", str(tmp_path / "w.toml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "missing.csv" in err
+    # the Python API by the same names: the same fit, the same user error
+    api = exuflap.identify(tmp_path / "s.csv", wing=tmp_path / "w.toml", write=tmp_path / "fit2.toml")
+    assert api["params"] == d["params"] and (tmp_path / "fit2.toml").read_text() == (tmp_path / "fit.toml").read_text()
+    with pytest.raises(exuflap.UserError, match="missing.csv"):
+        exuflap.identify(tmp_path / "missing.csv", wing=tmp_path / "w.toml")
 
 
 def test_plot_redraws_run_and_sweep(tmp_path, monkeypatch, capsys):
@@ -173,3 +178,6 @@ def test_plot_redraws_run_and_sweep(tmp_path, monkeypatch, capsys):
     (tmp_path / "sw" / "sweep.png").unlink()
     assert main(["plot", "sw"]) == 0
     assert (tmp_path / "sw" / "sweep.png").exists()
+    (tmp_path / "sw" / "sweep.png").unlink()
+    assert exuflap.plot("sw") == [Path("sw") / "sweep.png"]   # Python API, same name
+    assert (tmp_path / "sw" / "sweep.png").read_bytes()[:4] == b"\x89PNG"
