@@ -26,7 +26,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["StaticDataError", "identify", "identify_file", "read_static_csv", "write_wing_aero"]
+__all__ = ["StaticDataError", "identify", "identify_file", "read_static_csv"]
 
 
 def read_static_csv(path):
@@ -94,15 +94,20 @@ def _fmt(v):
     return repr(round(float(v), 6))
 
 
-def write_wing_aero(wing_file, params: AeroParams, write_to, *, keep_dynamic=None):
-    """Write a copy of ``wing_file`` with its ``[aero]`` table replaced by ``params``.
+def _write_text(path, text):
+    def write(tmp):
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
 
-    Everything else (comments, other tables) is kept verbatim. The new text is parsed back and
-    checked before an atomic rename, so a failure never leaves a half-written or corrupted file
-    (and ``write_to`` may be the original itself). ``keep_dynamic``: explicit dynamic-band
-    limits (deg) to write, or None to leave the default band (factor x stall).
-    """
-    text, data = _read_wing(wing_file)
+    # path may be the wing file itself: the rename replaces it only once the text is complete
+    return atomic_file(Path(path), write)
+
+
+def _with_aero(text, data, wing_file, params: AeroParams, keep_dynamic):
+    """The wing file's ``text`` (parsed: ``data``) with its ``[aero]`` table replaced by
+    ``params``; everything else (comments, other tables) verbatim. The new text is parsed back
+    and checked before anything touches the disk. ``keep_dynamic``: explicit dynamic-band
+    limits (deg) to write, or None to leave the default band (factor x stall)."""
     if "aero" in data and not re.search(r"^\s*\[\s*aero\s*\]\s*(#.*)?$", text, flags=re.M):
         raise StaticDataError("the aero table must be a [aero] section to be rewritten "
                               "(dotted or inline aero keys are not supported)", file=wing_file, key="aero")
@@ -141,13 +146,7 @@ def write_wing_aero(wing_file, params: AeroParams, write_to, *, keep_dynamic=Non
     for k in ("eta_s", "alpha_stall_max_deg"):
         if abs(check["aero"][k] - round(d[k], 6)) > 1e-9:  # pragma: no cover
             raise StaticDataError("internal error: rewritten aero table does not round-trip", file=wing_file)
-    def write(tmp):
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(new_text)
-
-    # write_to may be the wing file itself: the rename replaces it only once the text is complete
-    atomic_file(Path(write_to), write)
-    return Path(write_to)
+    return new_text
 
 
 def identify_file(static_csv, wing_file, write_to=None, *, fit=DEFAULT_FIT, options=None) -> dict:
@@ -191,7 +190,8 @@ def identify_file(static_csv, wing_file, write_to=None, *, fit=DEFAULT_FIT, opti
         out_params.pop("alpha_dynamic_min_deg")
     written = None
     if write_to is not None:
-        written = str(write_wing_aero(wing_file, res.params, write_to, keep_dynamic=keep))
+        # the text read above, so the file written is the one the fit started from
+        written = str(_write_text(write_to, _with_aero(text, data, wing_file, res.params, keep)))
     return {"params": out_params, "residual_rms": res.residual_rms, "cl_rms": res.cl_rms,
             "cd_rms": res.cd_rms, "n_points": res.n_points, "fitted": list(res.fitted),
             "model": options.model, "success": res.success, "message": "; ".join(notes) or "ok",
