@@ -19,25 +19,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rig_cycle import machine_text  # noqa: E402
 
-def _machine() -> str:
-    cpu = platform.processor() or ""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{cpu} x{os.cpu_count()} cores, {platform.system()} {platform.release()}, Python {platform.python_version()}"
 
 
 def main(argv=None):
@@ -52,7 +42,7 @@ def main(argv=None):
     from exuflap import animation
 
     formats = [f for f in a.formats.split(",") if f and (f != "mp4" or animation.encoder_available())]
-    machine = _machine()
+    machine = machine_text()
     ov = {"solver.cycles": a.cycles}
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = Path(tmp) / "default"

@@ -24,7 +24,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from rig_cycle import _machine  # noqa: E402
+from rig_cycle import machine_text  # noqa: E402
 
 
 def _best(f, calls, repeat):
@@ -81,7 +81,7 @@ def main(argv=None):
                                                    for w, s in zip(C.wings, C.slices)],
         "momentum_rate (recorder, per step)": lambda: rig.momentum_rate(mbs),
     }
-    machine = _machine()
+    machine = machine_text()
     total = None
     for name, f in pieces.items():
         us = _best(f, args.calls, args.repeat)

@@ -45,7 +45,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, ".."))
 sys.path.insert(0, HERE)
-from rig_cycle import _machine  # noqa: E402
+from rig_cycle import machine_text  # noqa: E402
 
 
 def _env():
@@ -256,7 +256,7 @@ def main(argv=None):
     ap.add_argument("--servers", default="silent,http,garbage,http-status")
     ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args(argv)
-    machine = _machine()
+    machine = machine_text()
     measures = [m for m in args.measures.split(",") if m]
     with tempfile.TemporaryDirectory(prefix="exuflap-reliability-") as tmp:
         sweep = sweep_file(tmp, args.cases, args.cycles)

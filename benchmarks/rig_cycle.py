@@ -40,7 +40,7 @@ import sys
 import time
 
 
-def _machine() -> str:
+def machine_text() -> str:
     cpu = platform.processor() or ""
     try:
         with open("/proc/cpuinfo") as f:
@@ -211,7 +211,7 @@ def main(argv=None):
 
     from exuflap.config import RunConfig
 
-    machine = _machine()
+    machine = machine_text()
     all_v = variants(RunConfig, os.path.abspath(args.root))
     names = [v for v in args.variants.split(",") if v]
     results = {}

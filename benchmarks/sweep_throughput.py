@@ -27,7 +27,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from rig_cycle import _machine  # noqa: E402
+from rig_cycle import machine_text  # noqa: E402
 
 
 def count_cases(root, path, sets):
@@ -63,7 +63,7 @@ def main(argv=None):
         n_cases = None
     env = dict(os.environ)
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
-    machine = _machine()
+    machine = machine_text()
     job_list = [int(j) for j in args.jobs.split(",") if j]
     walls, codes = {j: [] for j in job_list}, {}
     # Rounds interleave the process counts (1, 2, 1, 2, ...) so that a slow spell of the shared

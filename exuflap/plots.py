@@ -95,11 +95,7 @@ def plot_run(columns: dict, out_dir, *, period_s: float, title: str = "", means=
     ax.set_xlabel("flap phase (last cycle)")
     ax.set_xlim(0, 1)
     axes[0].set_title(title, fontsize=9)
-    fig.tight_layout()
-    p = out_dir / "cycle.png"
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_save(plt, fig, out_dir / "cycle.png"))
 
     # --- rig: load cells (paper Fig. 4)
     if "loadcell_vertical_N" in cols:
@@ -124,11 +120,7 @@ def plot_run(columns: dict, out_dir, *, period_s: float, title: str = "", means=
             ax.set_ylabel(lab)
             ax.set_xlabel("flap phase (last cycle)")
             ax.grid(alpha=0.3)
-        fig.tight_layout()
-        p = out_dir / "loadcell.png"
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(_save(plt, fig, out_dir / "loadcell.png"))
     if stations_m:
         paths.append(plot_stations(cols, out_dir, period_s=period_s, stations_m=stations_m, title=title))
     return paths
@@ -166,11 +158,15 @@ def plot_stations(columns: dict, out_dir, *, period_s: float, stations_m, title:
     ax.set_xlim(0, 1)
     for a in axes:
         a.grid(alpha=0.3)
+    return _save(plt, fig, Path(out_dir) / "stations.png")
+
+
+def _save(plt, fig, path, **kw):
+    """Lay out, write (90 dpi) and close ``fig``; returns ``path``."""
     fig.tight_layout()
-    p = Path(out_dir) / "stations.png"
-    fig.savefig(p, dpi=90)
+    fig.savefig(path, dpi=90, **kw)
     plt.close(fig)
-    return p
+    return path
 
 
 def _num(values):
@@ -216,11 +212,7 @@ def plot_sweep(rows: list, keys: list, out_dir) -> Path:
             ax.grid(alpha=0.3)
             if others and len(groups) <= 8:
                 ax.legend(fontsize=7)
-    fig.tight_layout()
-    p = Path(out_dir) / "sweep.png"
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    return p
+    return _save(plt, fig, Path(out_dir) / "sweep.png")
 
 
 def plot_compare(sim: dict, meas: dict, run_cols: dict, report: dict, path) -> None:
@@ -240,6 +232,4 @@ def plot_compare(sim: dict, meas: dict, run_cols: dict, report: dict, path) -> N
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     axes[-1].set_xlabel("flap phase")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90, format="png")
-    plt.close(fig)
+    _save(plt, fig, path, format="png")

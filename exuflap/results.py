@@ -139,16 +139,22 @@ def write_csv(path, columns: dict):
             fh.write(",".join(map(_fmt, row)) + "\n")
 
 
+def read_csv_rows(path) -> list:
+    """The rows of a CSV file as lists of strings (a UTF-8 BOM tolerated); a file that cannot be
+    read or decoded is a UserError naming it and the reason."""
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            return list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise UserError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=path) from None
+
+
 def read_csv(path) -> dict:
     """``timeseries.csv`` -> dict of float arrays (strings kept where a column is not numeric).
     A row with another number of fields than the header is a UserError naming the line (a file
     cut short mid-line, or damaged)."""
     path = Path(path)
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise UserError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=path) from None
+    rows = read_csv_rows(path)
     if not rows or not rows[0]:
         raise UserError("empty CSV file", file=path)
     names, body = rows[0], rows[1:]

@@ -33,7 +33,7 @@ from pathlib import Path
 from . import interrupts, outputs
 from .config import RunConfig, field_type_at, from_dict, load_run, to_dict
 from .errors import OutputError, SimulationError, UserError
-from .results import SUMMARY, config_hash, read_summary
+from .results import SUMMARY, config_hash, read_csv_rows, read_summary
 
 MODES = ("grid", "zip")
 STATUSES = ("ok", "failed", "pending")
@@ -234,11 +234,7 @@ def read_sweep_csv(path, *, strict=False):
     ``strict``: every row checked (what ``exuflap plot`` draws from): the header, the number of
     fields, the case name, the status word and numeric means; a UserError names the line."""
     path = Path(path)
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            table = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise UserError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=path) from None
+    table = read_csv_rows(path)
     header = table[0] if table else []
     body = table[1:]
     keys = [h for h in header if h not in ("case", "status", "error") and not h.startswith("mean_")]

@@ -8,7 +8,7 @@ import pytest
 
 from exuflap import simulate
 from exuflap.config import RunConfig, load_run
-from exuflap.results import cycle_stats
+from support import mean_and_amplitude
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 
@@ -21,10 +21,6 @@ def _cfg(**over):
     base.update(over)
     return RunConfig().with_overrides(base)
 
-
-def _stats(cfg, cols, key):
-    mean, lo, hi = cycle_stats(cols["time_s"], cols[key], cfg.period_s, 1.0)
-    return mean, 0.5 * (hi - lo)
 
 
 @pytest.fixture(scope="module")
@@ -48,8 +44,8 @@ def _assert_equals_prescribed(rig_run, prescribed_run):
     """Mean and amplitude of lift and thrust within 1 % of the prescribed rigid analysis."""
     (cfg_r, rig), (cfg_p, pre) = rig_run, prescribed_run
     for key in ("lift_N", "thrust_N"):
-        m_r, a_r = _stats(cfg_r, rig, key)
-        m_p, a_p = _stats(cfg_p, pre, key)
+        m_r, a_r = mean_and_amplitude(cfg_r, rig, key)
+        m_p, a_p = mean_and_amplitude(cfg_p, pre, key)
         scale = max(abs(m_p), a_p)
         assert abs(m_r - m_p) < 0.01 * scale, f"{key} mean {m_r} vs prescribed {m_p} (1 % of {scale})"
         assert abs(a_r - a_p) < 0.01 * a_p, f"{key} amplitude {a_r} vs prescribed {a_p} (1 %)"
@@ -82,7 +78,7 @@ def test_inertial_part_has_zero_cycle_mean(rigid_sinusoid):
     """In periodic motion the inertial force's cycle mean vanishes (< 0.2 % of its amplitude)."""
     cfg, c = rigid_sinusoid
     for key in ("inertial_vertical_N", "inertial_horizontal_N"):
-        mean, amp = _stats(cfg, c, key)
+        mean, amp = mean_and_amplitude(cfg, c, key)
         assert abs(mean) < 2e-3 * max(amp, 1e-9) + 1e-9, f"{key}: cycle mean {mean} vs amplitude {amp}"
 
 
@@ -125,16 +121,16 @@ def test_implicit_and_iterative_agree_and_explicit_converges():
     cfg_i, imp = run("implicit", 1e-3)
     cfg_t, itr = run("iterative", 1e-3)
     for key in ("loadcell_vertical_N", "loadcell_horizontal_N"):
-        m_i, a_i = _stats(cfg_i, imp, key)
-        m_t, a_t = _stats(cfg_t, itr, key)
+        m_i, a_i = mean_and_amplitude(cfg_i, imp, key)
+        m_t, a_t = mean_and_amplitude(cfg_t, itr, key)
         assert abs(a_t - a_i) < 0.005 * a_i, f"{key} amplitude implicit {a_i} iterative {a_t} (0.5 %)"
         assert abs(m_t - m_i) < 0.005 * a_i, f"{key} mean implicit {m_i} iterative {m_t} (0.5 % of amp)"
     errs = []
     for h in (2e-3, 5e-4):
         cfg_e, exp = run("explicit", h)
         cfg_r, ref = run("implicit", h)
-        a_e = _stats(cfg_e, exp, "loadcell_vertical_N")[1]
-        a_r = _stats(cfg_r, ref, "loadcell_vertical_N")[1]
+        a_e = mean_and_amplitude(cfg_e, exp, "loadcell_vertical_N")[1]
+        a_r = mean_and_amplitude(cfg_r, ref, "loadcell_vertical_N")[1]
         errs.append(abs(a_e - a_r) / a_r)
     assert errs[1] < 0.5 * errs[0], f"explicit error does not shrink with the step: {errs}"
 
@@ -188,8 +184,8 @@ def test_extrapolated_regimes_fewer_resolves_same_cycle_means():
     c1, _, d1 = _run_coupled(cfg, predict_regimes=True)
     assert d1 < 0.8 * d0, f"discontinuous iterations {d1} (extrapolated) vs {d0} (predictor state)"
     for key in ("loadcell_vertical_N", "loadcell_horizontal_N"):
-        m0, m1 = _stats(cfg, c0, key)[0], _stats(cfg, c1, key)[0]
-        amp = _stats(cfg, c0, key)[1]
+        m0, m1 = mean_and_amplitude(cfg, c0, key)[0], mean_and_amplitude(cfg, c1, key)[0]
+        amp = mean_and_amplitude(cfg, c0, key)[1]
         assert abs(m1 - m0) < 5e-3 * max(abs(m0), 0.01 * amp), f"{key} mean {m1} vs {m0}"
 
 
@@ -231,6 +227,6 @@ def test_newmark_and_generalized_alpha_agree_on_the_default_case():
         cfg = RunConfig().with_overrides({"solver.integrator": integ, "solver.step_s": 2e-3,
                                           "aero.strips": 10, "output.plots": False})
         cols = simulate.run(cfg).columns
-        out[integ] = [_stats(cfg, cols, k)[0] for k in ("loadcell_vertical_N", "loadcell_horizontal_N")]
+        out[integ] = [mean_and_amplitude(cfg, cols, k)[0] for k in ("loadcell_vertical_N", "loadcell_horizontal_N")]
     for a, b in zip(out["generalized-alpha"], out["newmark"]):
         assert abs(a - b) < 0.01 * abs(a), f"mean load cell: generalized-alpha {a} vs Newmark {b}"

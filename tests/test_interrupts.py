@@ -23,6 +23,7 @@ import pytest
 from exuflap import interrupts, outputs
 
 import interrupt_helpers as H
+from support import wait_for
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -136,14 +137,6 @@ def _pool(n):
     return pool, r, w
 
 
-def _wait_for(pred, timeout, what):
-    t_end = time.monotonic() + timeout
-    while time.monotonic() < t_end:
-        if pred():
-            return
-        time.sleep(0.05)
-    pytest.fail(f"timed out waiting for {what}")
-
 
 @pytest.mark.parametrize("how", ["parent closes its pipe", "ctrl-c reaches the workers"])
 def test_stopping_the_pool_makes_every_case_pending_quickly(how, tmp_path):
@@ -151,7 +144,7 @@ def test_stopping_the_pool_makes_every_case_pending_quickly(how, tmp_path):
     try:
         futs = [pool.submit(H.slow_case, str(tmp_path / f"c{i}"), 20.0, mode)
                 for i, mode in enumerate(["exudyn", "python", "python", "exudyn"])]
-        _wait_for(lambda: len(H.staging_dirs(tmp_path)) == 2, 60, "two cases running")
+        wait_for(lambda: len(H.staging_dirs(tmp_path)) == 2, 60, "two cases running")
         workers = multiprocessing.active_children()
         if how == "parent closes its pipe":
             w.close()
@@ -193,7 +186,7 @@ def test_workers_forkserver_and_tracker_end_when_the_parent_is_killed(mode, tmp_
                          stderr=subprocess.PIPE, env=env, start_new_session=True, text=True)
     try:
         assert p.stdout.readline().strip() == "started"
-        _wait_for(lambda: len(H.staging_dirs(out)) == 2, 60, "two cases running")
+        wait_for(lambda: len(H.staging_dirs(out)) == 2, 60, "two cases running")
         os.kill(p.pid, signal.SIGKILL)
         p.wait(10)
 
@@ -204,7 +197,7 @@ def test_workers_forkserver_and_tracker_end_when_the_parent_is_killed(mode, tmp_
                 return True
             return False
 
-        _wait_for(group_gone, 20, "workers, forkserver and resource tracker to end")
+        wait_for(group_gone, 20, "workers, forkserver and resource tracker to end")
     finally:
         try:
             os.killpg(p.pid, signal.SIGKILL)
@@ -253,7 +246,7 @@ def test_sigint_in_the_parent_stops_the_pool_and_keeps_finished_cases(tmp_path):
                  broken=lambda k: {"status": "failed", "error": "broken", "mean": {}})
 
     def when_running():
-        _wait_for(lambda: len(H.staging_dirs(tmp_path)) == 2 and len(got) == 2, 60, "the slow cases to run")
+        wait_for(lambda: len(H.staging_dirs(tmp_path)) == 2 and len(got) == 2, 60, "the slow cases to run")
         os.kill(os.getpid(), signal.SIGINT)
 
     th = threading.Thread(target=when_running, daemon=True)

@@ -18,6 +18,7 @@ import pytest
 from exuflap import outputs as O
 from exuflap.errors import OutputError, UserError
 from exuflap.oserrors import describe
+from support import make_tree
 
 
 def tree(root: Path) -> dict:
@@ -67,20 +68,11 @@ REPLACE_CASES = [
 ]
 
 
-def _make(root: Path, files: dict):
-    for rel, text in files.items():
-        p = root / rel
-        if text is None:
-            p.mkdir(parents=True, exist_ok=True)
-        else:
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_text(text)
-
 
 @pytest.mark.parametrize("name,before,out,outs,new,after", REPLACE_CASES, ids=[c[0] for c in REPLACE_CASES])
 def test_replace_only_the_declared_names(name, before, out, outs, new, after, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    _make(tmp_path, before)
+    make_tree(tmp_path, before)
     write_set(out, outs, new)
     got = {k: (v.decode() if v is not None else None) for k, v in tree(tmp_path).items()}
     assert got == after          # no staging folder left, nothing else touched
@@ -101,7 +93,7 @@ REFUSED_CASES = [
 def test_unusable_output_paths_are_user_errors_and_touch_nothing(name, before, out, outs, expect, tmp_path,
                                                                  monkeypatch):
     monkeypatch.chdir(tmp_path)
-    _make(tmp_path, before)
+    make_tree(tmp_path, before)
     snapshot = tree(tmp_path)
     ran = []
     with pytest.raises(UserError) as ei:

@@ -15,6 +15,7 @@ import pytest
 
 import exuflap
 from exuflap.cli import main
+from support import make_tree
 
 FAST = ["--set", "structure.model=none", "--set", "motion.drive=sinusoid", "--set", "aero.strips=4",
         "--set", "solver.cycles=1.5", "--set", "solver.step_s=0.005"]
@@ -59,15 +60,6 @@ def measured(tmp_path, run_dir):
 # Data loss: only exuflap's own names are replaced or removed
 
 
-def _prep(tmp_path, files):
-    for rel, text in files.items():
-        p = tmp_path / rel
-        if text is None:
-            p.mkdir(parents=True, exist_ok=True)
-        else:
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_text(text)
-
 
 # id, files before, argv (after 'exuflap'), exit code, names that must exist afterwards, what the
 # error line says (exit 2)
@@ -99,7 +91,7 @@ OWN = [
 def test_only_own_outputs_are_replaced(name, files, argv, rc, left, msg, tmp_path, monkeypatch, capsys,
                                        run_dir, measured):
     monkeypatch.chdir(tmp_path)
-    _prep(tmp_path, files)
+    make_tree(tmp_path, files)
     if name == "a file where a case folder goes":
         from exuflap.results import config_hash
         from exuflap.sweeps import load_sweep

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from support import wait_for
+
 ROOT = Path(__file__).resolve().parents[1]
 CASES = 6
 SWEEP = ("[solver]\ncycles = 1.0\n[aero]\nstrips = 6\n[output]\nplots = false\n[sweep]\n"
@@ -41,14 +43,6 @@ def _complete(out: Path):
     return sorted(p.name for p in out.iterdir() if p.is_dir() and (p / "summary.json").is_file()) \
         if out.is_dir() else []
 
-
-def _wait(pred, timeout, what):
-    t_end = time.monotonic() + timeout
-    while time.monotonic() < t_end:
-        if pred():
-            return
-        time.sleep(0.02)
-    pytest.fail(f"timed out waiting for {what}")
 
 
 def _group_gone(pgid):
@@ -77,11 +71,11 @@ def test_sigint_stops_a_rig_sweep(jobs, target, tmp_path, sweep_file):
     out = tmp_path / "out"
     p = _start(["sweep", str(sweep_file), "--jobs", str(jobs), "--out", str(out), "--quiet"], tmp_path)
     try:
-        _wait(lambda: len(_complete(out)) >= 1 or p.poll() is not None, 120, "a first finished case")
+        wait_for(lambda: len(_complete(out)) >= 1 or p.poll() is not None, 120, "a first finished case")
         assert p.poll() is None, p.communicate()
         (os.killpg if target == "group" else os.kill)(p.pid, signal.SIGINT)
         _, err = p.communicate(timeout=60)
-        _wait(lambda: _group_gone(p.pid), 30, "no process left")
+        wait_for(lambda: _group_gone(p.pid), 30, "no process left")
     finally:
         if not _group_gone(p.pid):
             os.killpg(p.pid, signal.SIGKILL)
@@ -101,7 +95,7 @@ def test_ctrl_c_on_a_rig_run_leaves_nothing(tmp_path):
     out = tmp_path / "run"
     p = _start(["run", "--set", "solver.cycles=60", "--no-plots", "--out", str(out)], tmp_path)
     try:
-        _wait(lambda: out.is_dir() or p.poll() is not None, 60, "the run to start")
+        wait_for(lambda: out.is_dir() or p.poll() is not None, 60, "the run to start")
         time.sleep(1.0)
         assert p.poll() is None
         os.killpg(p.pid, signal.SIGINT)
@@ -120,12 +114,12 @@ def test_a_killed_parent_leaves_no_workers_and_a_rerun_is_byte_identical(tmp_pat
     assert r.returncode == 0, r.stderr
     p = _start(["sweep", str(sweep_file), "--jobs", "2", "--out", str(out), "--quiet"], tmp_path)
     try:
-        _wait(lambda: len(_complete(out)) >= 1 or p.poll() is not None, 120, "a first finished case")
+        wait_for(lambda: len(_complete(out)) >= 1 or p.poll() is not None, 120, "a first finished case")
         assert p.poll() is None
         os.kill(p.pid, signal.SIGKILL)
         p.wait(30)
         at_kill = set(_complete(out))
-        _wait(lambda: _group_gone(p.pid), 30, "workers, forkserver and resource tracker to end")
+        wait_for(lambda: _group_gone(p.pid), 30, "workers, forkserver and resource tracker to end")
     finally:
         if not _group_gone(p.pid):
             os.killpg(p.pid, signal.SIGKILL)

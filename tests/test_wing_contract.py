@@ -190,5 +190,5 @@ def test_summary_records_the_resolved_solver_keys(monkeypatch, tmp_path):
     assert res.config.solver.relative_tolerance == 3e-5
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["config"]["solver"]["relative_tolerance"] == 3e-5
-    again = exuflap.run(exuflap.config.from_dict(RunConfig, s["config"]), tmp_path / "r2")
+    exuflap.run(exuflap.config.from_dict(RunConfig, s["config"]), tmp_path / "r2")
     assert (tmp_path / "r2" / "timeseries.csv").read_bytes() == (tmp_path / "r" / "timeseries.csv").read_bytes()

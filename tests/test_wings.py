@@ -21,23 +21,12 @@ from exuflap.rig import wings
 from exuflap.rig.wings import add_wing
 from exuflap.rig.wings.ffrf import build_plate_model
 from exuflap.rig.wings.section import euler_bernoulli_frequencies
+from support import quiet_static
 
 CFG = RunConfig()
 L = CFG.wing.half_span_m
 C = CFG.wing.chord_m
 
-
-def _quiet_static(mbs):
-    ss = exu.SimulationSettings()
-    ss.solution.file.write = False
-    ss.staticSolver.newton.relativeTolerance = 1e-6
-    ss.staticSolver.newton.absoluteTolerance = 1e-10
-    ss.staticSolver.numberOfLoadSteps = 1
-    exu.config.printToConsole = False
-    try:
-        mbs.SolveStatic(ss)
-    finally:
-        exu.config.printToConsole = True
 
 
 def _dyn_settings(h, n):
@@ -88,10 +77,10 @@ def test_static_root_reaction_equals_applied_strip_loads(model, side):
     # Small loads (N per strip): the flexible wings stay in the linear range.
     f_le, f_te = 0.05 * rng.normal(size=(7, 3)), 0.05 * rng.normal(size=(7, 3))
     w.apply_strip_loads(mbs, f_le, f_te)
-    _quiet_static(mbs)
+    quiet_static(mbs)
     st = w.section_state(mbs)
     w.apply_strip_loads(mbs, f_le, f_te)  # loads at the deformed configuration, re-solve
-    _quiet_static(mbs)
+    quiet_static(mbs)
     st = w.section_state(mbs)
     f, m = w.root_load(mbs, solver="static")
     p0 = HT[:3, 3]
@@ -250,7 +239,7 @@ def test_left_wing_is_mirror_image(model):
         f_le = np.tile([0.01, 0.02 * side, 0.1], (6, 1))
         f_te = np.tile([0.0, 0.0, -0.03], (6, 1))
         w.apply_strip_loads(mbs, f_le, f_te)
-        _quiet_static(mbs)
+        quiet_static(mbs)
         st = w.section_state(mbs)
         res.append((st, w.tip_deflection_m(mbs), w.tip_twist_deg(mbs), w.root_load(mbs, solver="static")[0]))
     (a, da, ta, fa), (b, db, tb, fb) = res
@@ -276,7 +265,7 @@ def test_elastic_energy_equals_work_of_static_strip_loads(model):
     rng = np.random.default_rng(5)
     f_le, f_te = 0.05 * rng.normal(size=(6, 3)), 0.05 * rng.normal(size=(6, 3))
     w.apply_strip_loads(mbs, f_le, f_te)
-    _quiet_static(mbs)
+    quiet_static(mbs)
     st = w.section_state(mbs)
     work = 0.5 * (np.sum(f_le * (st.p_le - st0.p_le)) + np.sum(f_te * (st.p_te - st0.p_te)))
     assert work > 0
@@ -434,13 +423,13 @@ def test_beam_tip_deflection_and_twist_vs_beam_theory():
         if case == "bend":
             P = 0.02
             w.apply_strip_loads(mbs, [[0, 0, P / 2]], [[0, 0, P / 2]])
-            _quiet_static(mbs)
+            quiet_static(mbs)
             assert w.tip_deflection_m(mbs) == pytest.approx(P * L ** 3 / (3 * s.ei_flap) + P * L / s.ga, rel=0.01)
             assert abs(w.tip_twist_deg(mbs)) < 1e-6
         else:
             Q = 0.02
             w.apply_strip_loads(mbs, [[0, 0, Q]], [[0, 0, -Q]])
-            _quiet_static(mbs)
+            quiet_static(mbs)
             assert w.tip_twist_deg(mbs) == pytest.approx(math.degrees(Q * C * L / s.gj), rel=0.01)
             assert abs(w.tip_deflection_m(mbs)) < 1e-9
 
@@ -458,7 +447,7 @@ def test_ffrf_tip_outputs_signs_and_size():
         w = add_wing(mbs, CFG, 1, g, np.eye(4), [L], model="ffrf", gravity=False)
         mbs.Assemble()
         w.apply_strip_loads(mbs, fl, ft)
-        _quiet_static(mbs)
+        quiet_static(mbs)
         out[case] = (w.tip_deflection_m(mbs), w.tip_twist_deg(mbs))
     d_beam = 0.02 * L ** 3 / (3 * s.ei_flap)
     assert 0.94 * d_beam < out["bend"][0] < d_beam

@@ -51,7 +51,7 @@ def test_planform_study_differs_where_the_chords_differ(runs):
     than the Yeo wing inboard (its chord 0.0717 / 0.0638 m at stations 1, 2) and more near the
     tip (0.0454 m at station 3), and its total lift amplitude is larger (more area outboard,
     where the plunge velocity is)."""
-    (sy, cy, _), (sr, cr, _) = runs["yeo2011-rigid"], runs["yeo2011-rect"]
+    (sy, _, _), (sr, _, _) = runs["yeo2011-rigid"], runs["yeo2011-rect"]
     p2p = lambda s, k: s["max"][k] - s["min"][k]  # noqa: E731
     ratio = [p2p(sr, f"station{i}_normal_N_per_m") / p2p(sy, f"station{i}_normal_N_per_m") for i in (1, 2, 3)]
     assert ratio[0] < 0.9 and ratio[1] < 1.0 and ratio[2] > 1.2, ratio
