@@ -243,3 +243,28 @@ def attached_regime(stall_x, hold, params, options, n):
     w_att = regime_window(stall_x, params.alpha_stall_min, params.alpha_stall_max, blend) if blend > 0.0 else att
     regime = np.where(att, np.int8(0), np.int8(2))
     return att, w_att, regime
+
+
+def turned_circulatory(t, params):
+    """(n_c, t_s, d_cam): the circulatory normal force, the leading-edge suction and the camber
+    term in the relative flow's direction gamma (Eq. 14-16), per strip."""
+    # cos/sin of gamma without trig; hyp = 0 only when V_x = num = 0, where q_c = 0 anyway
+    safe = np.maximum(t.hyp, 1e-300)
+    cos_g = t.Vx / safe
+    q_c = t.q_c
+    n_c = t.cn_circ * cos_g * q_c                                                  # Eq. 14
+    t_s = (params.eta_s * TWO_PI) * t.suction_angle * (t.num / safe) * q_c        # Eq. 15
+    d_cam = (-TWO_PI * params.alpha0) * t.alpha_eff * cos_g * q_c                  # Eq. 16
+    return n_c, t_s, d_cam
+
+
+def attached_loads(t, K, c, params, n_c, t_s, d_cam):
+    """(normal, chordwise, moment about the LE) of an attached strip from its circulatory part
+    (Eq. 1 / 14), suction (Eq. 2 / 15) and camber term (Eq. 3 / 16): the apparent-mass force
+    at mid-chord, friction drag and the section's own moment added (Eq. 4-5, mst-spec 3)."""
+    m_ac = params.cm_ac * t.q_c * c
+    n_a = t.n_a
+    normal = n_c + n_a
+    chordwise = t_s - d_cam - t.d_f
+    moment = m_ac + t.m_a - K["qc4"] * n_c - K["qc2"] * n_a
+    return normal, chordwise, moment

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .attached import TWO_PI, attached_regime, regime_window
+from .attached import TWO_PI, attached_loads, attached_regime, regime_window, turned_circulatory
 
 NAME = "mst"
 
@@ -16,27 +16,17 @@ NAME = "mst"
 def section_loads(t, K, c, params, options, hold, n):
     """Loads of every strip: normal force along e_n, chordwise toward the LE, moment about the
     LE (nose-up), the regime (0 attached, 2 separated) and the switch angles (stall_x, None)."""
-    a0 = params.alpha0
-    q_c = t.q_c
     if options.induced == "lifting-line":
         # the Kutta-Joukowski components of the bound vortex in the flow it feels (mst-spec
         # 10.4): Eq. 14-16's forms, in place of DeLaurier's rho U V / 2 on both (10.0)
-        safe = np.maximum(t.hyp, 1e-300)
-        cos_g = t.Vx / safe
-        n_c = t.cn_circ * cos_g * q_c
-        t_s = (params.eta_s * TWO_PI) * t.suction_angle * (t.num / safe) * q_c
-        d_cam = (-TWO_PI * a0) * t.alpha_eff * cos_g * q_c
+        n_c, t_s, d_cam = turned_circulatory(t, params)
     else:
+        q_c = t.q_c
         n_c = t.cn_circ * q_c                        # Eq. 1
         t_s = (params.eta_s * TWO_PI) * t.suction_angle * t.suction_angle * q_c   # squared (mst-spec 3.2)
-        d_cam = (-TWO_PI * a0) * t.alpha_eff * q_c   # Eq. 3
+        d_cam = (-TWO_PI * params.alpha0) * t.alpha_eff * q_c   # Eq. 3
     stall_x = switch_angles(t, K, options)[0]
-    m_ac = params.cm_ac * q_c * c
-    qc4, qc2 = K["qc4"], K["qc2"]
-    n_a = t.n_a
-    att_N = n_c + n_a
-    att_F = t_s - d_cam - t.d_f
-    att_M = m_ac + t.m_a - qc4 * n_c - qc2 * n_a
+    att_N, att_F, att_M = attached_loads(t, K, c, params, n_c, t_s, d_cam)
     att, w_att, regime = attached_regime(stall_x, hold, params, options, n)
     if options.blend_rad > 0.0:
         w_sep = 1.0 - w_att

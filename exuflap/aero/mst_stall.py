@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .attached import TWO_PI, as_strip_array, attached_regime, regime_window
+from .attached import as_strip_array, attached_loads, attached_regime, regime_window, turned_circulatory
 
 NAME = "mst-stall"
 
@@ -18,23 +18,10 @@ NAME = "mst-stall"
 def section_loads(t, K, c, params, options, hold, n):
     """Loads of every strip and its regime (0 attached, 1 dynamic stall, 2 separated); switch
     angles (gamma of Eq. 17, x_dyn of Eq. 18)."""
-    a0 = params.alpha0
-    q_c = t.q_c
     gamma = t.gamma
-    # cos/sin of gamma without trig; hyp = 0 only when V_x = num = 0, where q_c = 0 anyway
-    safe = np.maximum(t.hyp, 1e-300)
-    cos_g = t.Vx / safe
-    sin_g = t.num / safe
-    n_c = t.cn_circ * cos_g * q_c                    # Eq. 14
-    t_s = (params.eta_s * TWO_PI) * t.suction_angle * sin_g * q_c   # Eq. 15
-    d_cam = (-TWO_PI * a0) * t.alpha_eff * cos_g * q_c             # Eq. 16
+    n_c, t_s, d_cam = turned_circulatory(t, params)  # Eq. 14-16
     stall_x = gamma                                  # Eq. 17 (switch_angles)
-    m_ac = params.cm_ac * q_c * c
-    qc4, qc2 = K["qc4"], K["qc2"]
-    n_a = t.n_a
-    att_N = n_c + n_a
-    att_F = t_s - d_cam - t.d_f
-    att_M = m_ac + t.m_a - qc4 * n_c - qc2 * n_a
+    att_N, att_F, att_M = attached_loads(t, K, c, params, n_c, t_s, d_cam)
     att, w_att, regime = attached_regime(stall_x, hold, params, options, n)
     # Eq. 18: dynamic band
     x_dyn = gamma - options.pitch_rate_factor * t.ctd * K["inv_U"]
@@ -46,7 +33,7 @@ def section_loads(t, K, c, params, options, hold, n):
     ts_n = np.copysign(np.abs(t_s), gamma)
     dyn_N = att_N + ts_n
     dyn_F = -d_cam - t.d_f
-    dyn_M = att_M - qc4 * ts_n
+    dyn_M = att_M - K["qc4"] * ts_n
     blend = options.blend_rad
     if blend > 0.0:
         w_band = regime_window(x_dyn, params.alpha_dynamic_min, params.alpha_dynamic_max, blend)
