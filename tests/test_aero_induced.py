@@ -106,6 +106,55 @@ def test_weissinger_rule_tends_to_prandtl():
     assert errs[20.0] / errs[200.0] > 50.0
 
 
+def lifting_surface_slope(aspect_ratio, n_span, n_chord, planform="elliptic"):
+    """dCL/dalpha of a planar vortex-lattice lifting surface (independent of exuflap.aero): the
+    strips of :func:`flat_wing` (cosine spacing, quarter-chord line straight) each cut into
+    n_chord panels, a horseshoe per panel (bound leg on the panel's quarter chord, legs 1e5 spans
+    long along +x), flow tangency at the panel's three-quarter chord (the classical VLM; n_chord
+    = 1 is Weissinger's three-quarter-chord lifting line)."""
+    yn = np.cos(np.linspace(math.pi, 0.0, 2 * n_span + 1))          # semispan 1, -1 .. 1
+    ym = 0.5 * (yn[1:] + yn[:-1])
+    c = (8.0 / (math.pi * aspect_ratio) * np.sqrt(1.0 - ym ** 2) if planform == "elliptic"
+         else np.full(ym.shape, 2.0 / aspect_ratio))
+    f = (np.arange(n_chord)[None, :] + 0.25) / n_chord - 0.25          # bound legs, chords aft of c/4
+    xb = (c[:, None] * f).ravel()
+    xc = xb + np.repeat(c / (2 * n_chord), n_chord)
+    ya, yb = np.repeat(yn[:-1], n_chord), np.repeat(yn[1:], n_chord)
+    yc = np.repeat(ym, n_chord)
+    far = 1e5
+
+    def w_seg(x1, y1, x2, y2):
+        """Normal velocity at the collocation points of unit segments (x1,y1) -> (x2,y2), z = 0."""
+        ax, ay = xc[:, None] - x1[None], yc[:, None] - y1[None]
+        bx, by = xc[:, None] - x2[None], yc[:, None] - y2[None]
+        cz = ax * by - ay * bx
+        na, nb = np.hypot(ax, ay), np.hypot(bx, by)
+        dx, dy = (x2 - x1)[None], (y2 - y1)[None]
+        return cz * ((dx * ax + dy * ay) / na - (dx * bx + dy * by) / nb) / (4.0 * math.pi * cz * cz)
+
+    a = w_seg(xb + far, ya, xb, ya) + w_seg(xb, ya, xb, yb) + w_seg(xb, yb, xb + far, yb)
+    gamma = np.linalg.solve(a, -np.ones(len(xc)))                      # U = alpha = 1
+    return float(2.0 * (gamma * (yb - ya)).sum() / (c * np.diff(yn)).sum())
+
+
+def test_three_quarter_chord_rule_is_the_lifting_surface_lift():
+    """Prandtl's 2 pi AR/(AR+2) is the AR -> inf limit of the lifting surface, not its value at
+    AR 6: an independent vortex-lattice lifting surface (8 chordwise panels, Richardson of
+    20/40 spanwise strips per wing) gives the elliptic wing 6.8 % less at AR 6 and 1.2 % less
+    at AR 20; the option's three-quarter-chord rule (Eq. 10.4-10.5) is within 0.5 % of it at
+    both (it is Weissinger's method: the same lattice with one chordwise panel, to 0.1 %)."""
+    for ar, lo, hi in ((6.0, -0.075, -0.06), (20.0, -0.015, -0.009)):
+        prandtl = 2.0 * math.pi * ar / (ar + 2.0)
+        surf = [lifting_surface_slope(ar, n, 8) for n in (20, 40)]
+        surf = 2.0 * surf[1] - surf[0]
+        assert lo < surf / prandtl - 1.0 < hi, (ar, surf / prandtl - 1.0)
+        rule = [steady_lift_slope(ar, n, "weissinger", planform="elliptic", spacing="cosine") for n in (40, 80)]
+        rule = 2.0 * rule[1] - rule[0]
+        assert rule == pytest.approx(surf, rel=5e-3), (ar, rule / surf - 1.0)
+        one = [lifting_surface_slope(ar, n, 1) for n in (20, 40)]
+        assert rule == pytest.approx(2.0 * one[1] - one[0], rel=1e-3), (ar, rule)
+
+
 def test_infinite_wing_limit():
     """A uniformly loaded straight wing of span 2000 chords: at mid-span the induced angles of
     both rules are below 1e-3 of the circulation angle (they fall as chord/span), and for the

@@ -107,7 +107,9 @@ def test_steady_elliptic_wing_prandtl_limit():
     """Steady elliptic wing with the option (three-quarter-chord rule, mst-spec 10.6): the
     kernel's CL is the lifting line's linear solution (Richardson of 40/80 strips per wing) up
     to the large-angle terms; it is Prandtl's 2 pi alpha AR/(AR+2) less the lifting-surface
-    correction, which falls like AR^-2: -7 % at AR 6, within 0.1 % at AR 200."""
+    correction, which falls like AR^-2: -7.2 % at AR 6, within 0.1 % at AR 200 (Prandtl's limit).
+    The -7.2 % is the lifting surface's own lift, not an error of the option: an independent
+    vortex-lattice lifting surface gives -6.8 % (test_aero_induced, mst-spec 10.6)."""
     alpha = math.radians(2.0)
     for ar, lo, hi in ((6.0, -0.08, -0.06), (200.0, -1e-3, 1e-3)):
         prandtl = 2.0 * math.pi * ar / (ar + 2.0) * math.sin(alpha)
