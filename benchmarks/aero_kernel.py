@@ -12,8 +12,15 @@ rounds (interleaved, best of ``--repeat``): one JSON object per lag and regime m
   {"benchmark": "aero_kernel_induced", "lag": ..., "regimes": "free" | "held", "ratio": ...,
    "cpu_ratio": ...}   (wall and process-CPU time per call, lifting line / uniform)
 "free": regimes from the state (the prescribed analysis; with stalled strips two solutions);
-"held": regimes held as over the implicit coupling's Newton iterates. Every call gets a geometry
-of its own (two alternating, bit-different), so the influence matrices are built every time.
+"held": regimes held as over the implicit coupling's Newton iterates. In these two every call
+gets a geometry of its own (two alternating, 0.01 rad of flap apart: beyond the influence's
+reuse tolerance), so the influence matrices are built every time: the worst case.
+"replay": the calls the implicit coupling makes on the default rig case with the lifting line
+(recorded from ``--replay-cycles`` cycles of a real run after its first 0.25: kinematics,
+geometry, held regimes of every Newton iterate and post-Newton check, the aero-Jacobian's
+tiled calls left out), replayed on fresh sets in the same order, so the influence and LU reuse
+are measured as the coupling meets them; its line also gives the share of calls that rebuilt
+the influence.
 Run: python3 benchmarks/aero_kernel.py [--repeat R] [--model mst|mst-stall] [--root PATH]
 """
 from __future__ import annotations
@@ -118,7 +125,7 @@ def bench_induced(model, lag, repeat, n_wing=20):
     sets = {ind: strips.StripSet(chord, width, flow, 5.58, 4.0, 0.35, params,
                                  AeroOptions(model=model, lag=lag, induced=ind), wings=wings)
             for ind in ("uniform", "lifting-line")}
-    geos = [flapped_geometry(n_wing, tweak=1e-12 * i) for i in range(2)]
+    geos = [flapped_geometry(n_wing, beta=0.35 + 0.01 * i) for i in range(2)]
     hold = sets["lifting-line"].loads(kin, lag_state=state, geometry=geos[0]).switch
     hold = tuple(None if h is None else np.array(h) for h in hold)
     calls = 400
@@ -138,11 +145,92 @@ def bench_induced(model, lag, repeat, n_wing=20):
     return out
 
 
+def record_coupling_calls(cycles):
+    """The StripSet.loads calls of the implicit coupling on the default rig case with the
+    lifting line (fixed-k, MST-Stall, ffrf wings), from 0.25 cycles on for ``cycles`` cycles:
+    [(kin, geometry, hold, lag_state)], the hold objects as the coupling passed them."""
+    import dataclasses
+
+    from exuflap import RunConfig
+    from exuflap.aero import strips
+    from exuflap.simulate import simulate_columns
+
+    cfg = RunConfig()
+    cfg = dataclasses.replace(cfg, aero=dataclasses.replace(cfg.aero, induced="lifting-line"),
+                              solver=dataclasses.replace(cfg.solver, cycles=0.25 + cycles))
+    calls, t_start = [], 0.25 * cfg.period_s
+    orig = strips.StripSet.loads
+    clock = {"t": 0.0}
+
+    def loads(self, kin, lag_state=None, hold=None, geometry=None):
+        if self.lifting_line is not None and self._copies == 1 and clock["t"] >= t_start:
+            calls.append((kin, geometry, hold, lag_state))
+        return orig(self, kin, lag_state, hold, geometry)
+
+    from exuflap import coupling
+    orig_eval = coupling.StripCoupling.evaluate
+
+    def evaluate(self, mbs, t, hold=None):
+        clock["t"] = t
+        return orig_eval(self, mbs, t, hold)
+
+    strips.StripSet.loads, coupling.StripCoupling.evaluate = loads, evaluate
+    try:
+        simulate_columns(cfg)
+    finally:
+        strips.StripSet.loads, coupling.StripCoupling.evaluate = orig, orig_eval
+    return cfg, calls
+
+
+def bench_replay(repeat, cycles):
+    """Seconds per call, uniform and lifting line, over the coupling's recorded calls (fresh sets
+    every round: every cache starts empty), interleaved; and the share of calls that built
+    the influence matrices."""
+    import dataclasses
+
+    from exuflap.aero_config import strip_set_from_config
+    from exuflap.coupling import StripCoupling
+
+    cfg, calls = record_coupling_calls(cycles)
+    layout = StripCoupling(cfg)
+    nw = 2
+    chord, width = np.tile(layout.chord1, nw), np.tile(layout.width, nw)
+    m = len(layout.width)
+    wings = tuple((i * m, (i + 1) * m) for i in range(nw))
+    cfgs = {ind: dataclasses.replace(cfg, aero=dataclasses.replace(cfg.aero, induced=ind))
+            for ind in ("uniform", "lifting-line")}
+    best = {k: math.inf for k in cfgs}
+    cpu = {k: math.inf for k in cfgs}
+    built = 0
+    for _ in range(repeat):
+        for key, c in cfgs.items():
+            ss = strip_set_from_config(c, chord, width, wings=wings, mirror=False)
+            n_built = [0]
+            if ss.lifting_line is not None:
+                hs = ss.lifting_line.horseshoes
+                orig = hs.influence
+
+                def counted(*a, _orig=orig, **k):
+                    n_built[0] += 1
+                    return _orig(*a, **k)
+                hs.influence = counted
+            t0, c0 = time.perf_counter(), time.process_time()
+            for kin, geo, hold, lag in calls:
+                ss.loads(kin, lag_state=lag, hold=hold, geometry=geo)
+            best[key] = min(best[key], (time.perf_counter() - t0) / len(calls))
+            cpu[key] = min(cpu[key], (time.process_time() - c0) / len(calls))
+            if ss.lifting_line is not None:
+                built = n_built[0]
+    return best, cpu, len(calls), built
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--model", default="mst-stall", choices=("mst", "mst-stall"))
     ap.add_argument("--root", default=ROOT, help="import exuflap from this source tree (before / after)")
+    ap.add_argument("--replay-cycles", type=float, default=1.0,
+                    help="flap cycles of the default rig case whose coupling calls are replayed (0: none)")
     args = ap.parse_args(argv)
     sys.path.insert(0, os.path.abspath(args.root))
     # the kernel is what is timed: numpy's own threads do not enter for these sizes, but keep
@@ -168,6 +256,16 @@ def main(argv=None):
                                       "ratio": round(best["lifting-line"] / best["uniform"], 3),
                                       "cpu_ratio": round(cpu["lifting-line"] / cpu["uniform"], 3),
                                       "root": os.path.abspath(args.root)}), flush=True)
+            if args.replay_cycles > 0:
+                best, cpu, n_calls, built = bench_replay(args.repeat, args.replay_cycles)
+                print(json.dumps({"benchmark": "aero_kernel_induced", "strips_per_wing": 20, "model": "mst-stall",
+                                  "lag": "fixed-k", "regimes": "coupling-replay", "calls": n_calls,
+                                  "influence_built_share": round(built / n_calls, 3),
+                                  "uniform_s_per_call": best["uniform"],
+                                  "lifting_line_s_per_call": best["lifting-line"],
+                                  "ratio": round(best["lifting-line"] / best["uniform"], 3),
+                                  "cpu_ratio": round(cpu["lifting-line"] / cpu["uniform"], 3),
+                                  "root": os.path.abspath(args.root)}), flush=True)
 
 
 if __name__ == "__main__":

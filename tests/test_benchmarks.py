@@ -18,14 +18,17 @@ def _lines(script, *args):
 
 
 def test_aero_kernel_benchmark():
-    out = _lines("aero_kernel.py", "--repeat", "1")
+    out = _lines("aero_kernel.py", "--repeat", "1", "--replay-cycles", "0.1")
     rows = [r for r in out if r["benchmark"] == "aero_kernel"]
     assert {(r["lag"], r["strips"]) for r in rows} == {(lag, n) for lag in ("fixed-k", "filter") for n in (20, 200, 20000)}
     assert all(r["unit"] == "strips/s" and r["value"] > 0 for r in rows)
     # the lifting line's cost against the uniform option, both lags, regimes free and held
-    ind = [r for r in out if r["benchmark"] == "aero_kernel_induced"]
+    ind = [r for r in out if r["benchmark"] == "aero_kernel_induced" and r["regimes"] != "coupling-replay"]
     assert {(r["lag"], r["regimes"]) for r in ind} == {(lag, m) for lag in ("fixed-k", "filter") for m in ("free", "held")}
     assert all(r["ratio"] > 1.0 and r["strips_per_wing"] == 20 and r["separated_strips"] > 0 for r in ind)
+    # the implicit coupling's own calls replayed: Newton iterates reuse the influence matrices
+    rep = [r for r in out if r["benchmark"] == "aero_kernel_induced" and r["regimes"] == "coupling-replay"]
+    assert len(rep) == 1 and rep[0]["calls"] > 10 and 0.0 < rep[0]["influence_built_share"] < 1.0
 
 
 def test_rig_cycle_benchmark_lines_and_work_counters():

@@ -96,7 +96,7 @@ def kinematic_angle(kin, c, K):
     return alpha_tot, alpha_dot
 
 
-def flow_terms(kin, c, tb, K, params, options, lag_state, n, finite, induced=None) -> FlowTerms:
+def flow_terms(kin, c, tb, K, params, options, lag_state, n, finite, induced=None, cross=None) -> FlowTerms:
     """The shared terms of MST and MST-Stall at one instant.
 
     ``finite``: the evaluation's :class:`~exuflap.aero.finite_wing.FiniteWingTerms` (the
@@ -104,7 +104,8 @@ def flow_terms(kin, c, tb, K, params, options, lag_state, n, finite, induced=Non
     ``induced``: with the lifting line (mst-spec 10.4), its
     :class:`~exuflap.aero.lifting_line.LiftingLineState` of this instant: the lagged
     circulation angle, the flow the bound vortex feels on top of it and the induced chordwise
-    velocity replace the lag, the finite-wing factor and w0 here (``finite`` is then unused)."""
+    velocity replace the lag, the finite-wing factor and w0 here (``finite`` is then unused).
+    ``cross``: :func:`cross_flow` of this instant when the caller has it already."""
     U, rho, inv_U, c1 = K["U"], K["rho"], K["inv_U"], K["c1"]
     a0 = params.alpha0
 
@@ -175,7 +176,7 @@ def flow_terms(kin, c, tb, K, params, options, lag_state, n, finite, induced=Non
     gamma = np.arctan2(num, Vx_c)
 
     # --- separated (Eq. 7-8): cross-flow drag of the surface the flow strikes
-    cd_c, V_n, V_hat = cross_flow(kin, ctd, params, options)
+    cd_c, V_n, V_hat = cross_flow(kin, ctd, params, options) if cross is None else cross
     sep_N = cd_c * (0.5 * rho) * V_hat * V_n * cdy + 0.5 * n_a
     sep_M = m_a - K["qc2"] * sep_N
     return FlowTerms(Vx_c, ctd, alpha_tot, lag_y, alpha_eff, q_c, cn_circ, suction_angle, n_a, m_a, d_f,

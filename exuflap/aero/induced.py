@@ -22,7 +22,7 @@ air velocities (a lifting wing's downwash along e_n is negative); angles are vel
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import lapack
@@ -46,14 +46,40 @@ class Influence:
     normal      (n,n) at the quarter-chord point, along e_n,i (what the bound vortex feels)
     chordwise   (n,n) at the quarter-chord point, along e_c,i
     stacked     (3n, n) the three in this order, one array (one product per solution)
+
+    The LU factorizations of the lifting-line systems (I - diag(gain) A^3/4) solved with it
+    are kept with it, one per distinct gain (mst-spec 10.8): over the Newton iterates of a step
+    the regimes, hence the gains, are held, and while the influence is reused (see
+    :meth:`exuflap.aero.lifting_line.LiftingLineWing.influence`) each solve is two triangular
+    solves.
     """
 
-    __slots__ = ("stacked", "collocation", "normal", "chordwise")
+    __slots__ = ("stacked", "collocation", "normal", "chordwise", "_factors")
 
     def __init__(self, stacked):
         n = stacked.shape[1]
         self.stacked = stacked
         self.collocation, self.normal, self.chordwise = stacked[:n], stacked[n:2 * n], stacked[2 * n:]
+        self._factors = {}
+
+    def solve(self, gain, rhs):
+        """Gamma from (I - diag(gain) A^3/4) Gamma = rhs (Eq. 10.7), factorizing once per
+        distinct gain (real or complex (n,)); rhs (n,) or (n, k)."""
+        gain = np.asarray(gain)
+        key = (gain.dtype.char, gain.tobytes())
+        got = self._factors.get(key)
+        if got is None:
+            if len(self._factors) >= 4:       # mean and oscillation, attached and weighted
+                self._factors.pop(next(iter(self._factors)))
+            got = self._factors[key] = _factorize(self.collocation, gain)
+        lu, piv, cplx = got
+        if cplx or np.iscomplexobj(rhs):
+            x, info = lapack.zgetrs(lu if cplx else lu.astype(complex), piv, np.asarray(rhs, dtype=complex))
+        else:
+            x, info = lapack.dgetrs(lu, piv, np.asarray(rhs, dtype=float))
+        if info != 0:   # pragma: no cover - getrs fails only on bad arguments
+            raise np.linalg.LinAlgError(f"induced.solve: getrs info {info}")
+        return x
 
 
 class Horseshoes:
@@ -267,18 +293,26 @@ def solve(a, gain, rhs):
     """Gamma from (I - diag(gain) A) Gamma = rhs, the lifting-line system (mst-spec Eq. 10.7).
 
     a (n,n) influence (1/m); gain (n,) real or complex; rhs (n,) or (n, k): k right-hand sides
-    share one LU factorization (LAPACK gesv).
+    share one LU factorization (LAPACK getrf/getrs).
     """
+    lu, piv, cplx = _factorize(a, gain)
+    if cplx or np.iscomplexobj(rhs):
+        x, _ = lapack.zgetrs(lu.astype(complex, copy=False), piv, np.asarray(rhs, dtype=complex))
+    else:
+        x, _ = lapack.dgetrs(lu, piv, np.asarray(rhs, dtype=float))
+    return x
+
+
+def _factorize(a, gain):
+    """LU of I - diag(gain) a (LAPACK getrf): (lu, piv, complex?)."""
     n = a.shape[0]
     mat = -(np.asarray(gain)[:, None] * a)
     mat.flat[:: n + 1] += 1.0
-    if np.iscomplexobj(mat) or np.iscomplexobj(rhs):
-        _, _, x, info = lapack.zgesv(mat.astype(complex, copy=False), np.asarray(rhs, dtype=complex))
-    else:
-        _, _, x, info = lapack.dgesv(mat, np.asarray(rhs, dtype=float))
+    cplx = np.iscomplexobj(mat)
+    lu, piv, info = (lapack.zgetrf if cplx else lapack.dgetrf)(mat, overwrite_a=True)
     if info != 0:
-        raise np.linalg.LinAlgError(f"induced.solve: singular lifting-line matrix (gesv info {info})")
-    return x
+        raise np.linalg.LinAlgError(f"induced.solve: singular lifting-line matrix (getrf info {info})")
+    return lu, piv, cplx
 
 
 def finite_span_lag(aspect_ratio):
@@ -297,8 +331,7 @@ def finite_span_lag(aspect_ratio):
     return 1.0 - f * (1.0 - c1) / d, f * c2 / d
 
 
-@dataclass(frozen=True)
-class LinearLag:
+class LinearLag(NamedTuple):
     """A lag whose output is linear in its current input: L[a] = gain a + offset (mst-spec
     10.3): the filter's exact step, its steady start (gain 1, offset 0), or a given filter
     state y (gain 1 - C1, offset C1 y)."""
@@ -307,8 +340,7 @@ class LinearLag:
     offset: np.ndarray
 
 
-@dataclass(frozen=True)
-class HarmonicLag:
+class HarmonicLag(NamedTuple):
     """Fixed-k lag (mst-spec Eq. 10.9): L[a] = a_mean + Re(C'(k) phasor(a - a_mean)), exact for
     motion harmonic at omega about the mean.
 
@@ -326,8 +358,7 @@ class HarmonicLag:
     omega: float
 
 
-@dataclass(frozen=True)
-class LiftingLineSolution:
+class LiftingLineSolution(NamedTuple):
     """What the strips need from one lifting-line solve (arrays (n,), or (n, k) for copies).
 
     circulation  Gamma shed by each strip (m^2/s)
@@ -372,36 +403,41 @@ def lifting_line(infl: Influence, speed_m_s, chord, alpha_kin, alpha0, lag,
     base = (w * pc) * U
     if isinstance(lag, LinearLag):
         g = lag.gain
-        gamma = _solve_cols(a, base * g / U, base * (g * alpha_kin + lag.offset + alpha0) + fixed)
+        gamma = _solve_cols(infl, base * g / U, base * (g * alpha_kin + lag.offset + alpha0) + fixed)
         prod = (infl.stacked @ gamma) / U
         alpha_ind = prod[:n]
         alpha_lag = g * (alpha_kin + alpha_ind) + lag.offset
     elif isinstance(lag, HarmonicLag):
         cp = lag.c_prime[:, None] if cols else lag.c_prime
         if lag.omega > 0.0:
-            mean = _solve_cols(a, base / U, base * (lag.mean + alpha0) + fixed)
-            phasor = (alpha_kin - lag.mean) - 1j * (lag.rate / lag.omega)
-            osc = _solve_cols(a, base * cp / U, base * cp * phasor)
-            gamma = mean + osc.real
+            gain = w * pc                         # base / U
+            mean = _solve_cols(infl, gain, base * (lag.mean + alpha0) + fixed)
+            x = alpha_kin - lag.mean
+            y = lag.rate / lag.omega
+            phasor = x - 1j * y
+            osc = _solve_cols(infl, gain * cp, (base * cp) * phasor)
             if cols:
+                gamma = mean + osc.real
                 prod = (infl.stacked @ gamma) / U
                 a_osc = (a @ osc) / U
-                a_osc_re = a_osc.real
-            else:   # one product for Gamma and both parts of the oscillation
-                p3 = infl.stacked @ np.stack([gamma, osc.real, osc.imag], axis=1) / U
+                alpha_lag = lag.mean + (prod[:n] - a_osc.real) + (cp * (phasor + a_osc)).real
+            else:   # one product for Gamma and both parts of the oscillation (real arithmetic)
+                ro, io = osc.real, osc.imag
+                gamma = mean + ro
+                p3 = infl.stacked @ np.stack([gamma, ro, io], axis=1)
+                p3 *= 1.0 / U
                 prod = p3[:, 0]
-                a_osc_re = p3[:n, 1]
-                a_osc = a_osc_re + 1j * p3[:n, 2]
+                # L[a] = a_mean + (A mean)/U + Re(C' (phasor + (A osc)/U)), C' = F + iG
+                alpha_lag = (lag.mean + (prod[:n] - p3[:n, 1]) + cp.real * (x + p3[:n, 1])
+                             - cp.imag * (p3[:n, 2] - y))
             alpha_ind = prod[:n]
-            # L[a] = mean part + Re(C' phasor): a_mean + (A mean)/U + Re(C' (phasor + (A osc)/U))
-            alpha_lag = lag.mean + (alpha_ind - a_osc_re) + (cp * (phasor + a_osc)).real
         else:
             # k -> 0 (mst-spec 6.2): L[a] = a + tau a_dot, with the quasi-steady rate of the
             # induced angle (one matrix, two solves)
             tau = lag.tau[:, None] if cols else lag.tau
-            gdot = _solve_cols(a, base / U, base * lag.rate)
+            gdot = _solve_cols(infl, base / U, base * lag.rate)
             rate = lag.rate + (a @ gdot) / U
-            gamma = _solve_cols(a, base / U, base * (alpha_kin + tau * rate + alpha0) + fixed)
+            gamma = _solve_cols(infl, base / U, base * (alpha_kin + tau * rate + alpha0) + fixed)
             prod = (infl.stacked @ gamma) / U
             alpha_ind = prod[:n]
             alpha_lag = alpha_kin + alpha_ind + tau * rate
@@ -410,14 +446,16 @@ def lifting_line(infl: Influence, speed_m_s, chord, alpha_kin, alpha0, lag,
     return LiftingLineSolution(gamma, alpha_ind, alpha_lag, prod[n:2 * n] - alpha_ind, U * prod[2 * n:])
 
 
-def _solve_cols(a, gain, rhs):
-    """solve() where the gain may differ per copy (column): one LU per distinct gain column."""
-    if np.ndim(rhs) == 1 or np.ndim(gain) <= 1:
-        return solve(a, gain, rhs)
+def _solve_cols(infl, gain, rhs):
+    """Influence.solve where the gain may differ per copy (column): one LU per distinct gain."""
+    if np.ndim(gain) == 0:
+        gain = np.full(infl.collocation.shape[0], gain)
+    if np.ndim(rhs) == 1 or np.ndim(gain) == 1:
+        return infl.solve(gain, rhs)
     gain = np.broadcast_to(gain, rhs.shape)
     if np.all(gain == gain[:, :1]):
-        return solve(a, gain[:, 0], rhs)
-    return np.stack([solve(a, gain[:, j], rhs[:, j]) for j in range(rhs.shape[1])], axis=1)
+        return infl.solve(np.ascontiguousarray(gain[:, 0]), rhs)
+    return np.stack([infl.solve(np.ascontiguousarray(gain[:, j]), rhs[:, j]) for j in range(rhs.shape[1])], axis=1)
 
 
 def shed_separated(cd_cross, chord, V_x, V_n, V_hat):

@@ -26,6 +26,11 @@ from . import induced
 from . import lag as _lag
 
 
+#: relative geometry change below which the influence matrices are reused (mst-spec 10.8,
+#: LiftingLineWing.influence): loads within 1e-4 of their peak on the default rig case
+REUSE_TOLERANCE = 1e-2
+
+
 class LiftingLineState(NamedTuple):
     """One lifting-line solution of all strips ((n,) arrays, or (n, k) for k copies)."""
 
@@ -64,17 +69,40 @@ class LiftingLineWing:
         self.tau = (0.5 / self.U) * c * (-self.c1 * self.c2 * den)    # (c/2U) G'/k
         self.filter_rate = 2.0 * self.U * self.c2 / c
         self._last = None                                               # (geometry, Influence)
+        self.reuse_tolerance = REUSE_TOLERANCE
+        self._tol_q = REUSE_TOLERANCE * float(np.min(self.horseshoes.width))
+        self._tol_v = REUSE_TOLERANCE * self.U
+        self._diff = np.empty((c.shape[0], 3))
         self._step = None                                               # filter step factors
 
     def influence(self, geometry: induced.StripGeometry) -> induced.Influence:
-        """Influence matrices of this geometry; kept while the same geometry comes again (the
-        aero-Jacobian copies of one state), recomputed for any other (mst-spec 10.8)."""
+        """Influence matrices of this geometry (mst-spec 10.8). Those of the geometry they were
+        last built for serve while this one stays within ``reuse_tolerance`` of it: every
+        quarter-chord point within that fraction of the narrowest strip, every frame vector
+        within that (rad), every velocity within that fraction of U. An entry changes by the
+        relative distance a leg moves (the nearest legs are half a strip away) or the angle
+        it turns (its direction follows the relative flow), so the induced velocities are
+        then within a few times the tolerance of this geometry's, and the loads within
+        0.03 x it of their peak (the default rig case, benchmarks/aero_kernel.py --replay):
+        the Newton iterates of a step mostly stay this close. 0 rebuilds unless the
+        geometry is exactly the same (the aero-Jacobian copies of one state)."""
         last = self._last
-        if last is not None and last[0].same_as(geometry):
+        if last is not None and (last[0].same_as(geometry) or self._close(last[0], geometry)):
             return last[1]
         infl = self.horseshoes.influence(geometry, self.air)
         self._last = (geometry, infl)
         return infl
+
+    def _close(self, ref, geo):
+        tol = self.reuse_tolerance
+        if tol <= 0.0 or (ref.velocity is None) != (geo.velocity is None):
+            return False
+        d = self._diff
+        if (np.abs(np.subtract(geo.quarter_chord, ref.quarter_chord, out=d)).max() > self._tol_q
+                or np.abs(np.subtract(geo.e_n, ref.e_n, out=d)).max() > tol
+                or np.abs(np.subtract(geo.e_c, ref.e_c, out=d)).max() > tol):
+            return False
+        return ref.velocity is None or np.abs(np.subtract(geo.velocity, ref.velocity, out=d)).max() <= self._tol_v
 
     def linear_lag(self, lag_state, copies):
         """The filter lag as L[a] = g a + h at this instant (mst-spec 10.3), and the function of

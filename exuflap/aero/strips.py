@@ -230,8 +230,11 @@ class StripSet:
                           None if weight is None else cols(weight), None if fixed is None else cols(fixed))
             return st if k == 1 else type(st)(*(None if a is None else flat(a) for a in st))
 
+        cross = None
+
         def terms(st):
-            return attached.flow_terms(kin, c, self.theta_bar, K, params, options, None, n, _NO_FINITE, induced=st)
+            return attached.flow_terms(kin, c, self.theta_bar, K, params, options, None, n, _NO_FINITE, induced=st,
+                                       cross=cross)
 
         def own_switch(st):
             return model.switch_angles(attached.switch_terms(kin, c, K, options, st), K, options)
@@ -246,11 +249,12 @@ class StripSet:
         if np.all(weight >= 1.0):
             if st is None:
                 st = solve()
-                switch = own_switch(st)
+                att = st
+                switch = _LazySwitch(lambda: own_switch(att))
         else:
             if st is None:
                 switch = _LazySwitch(lambda: own_switch(solve()))
-            cd_c, V_n, V_hat = attached.cross_flow(kin, c * kin.theta_dot, params, options)
+            cross = cd_c, V_n, V_hat = attached.cross_flow(kin, c * kin.theta_dot, params, options)
             st = solve(weight, induced.shed_separated(cd_c, c, kin.V_x, V_n, V_hat))
         t = terms(st)
         normal, chordwise, moment, regime, _ = model.section_loads(t, K, c, params, options, used, n)
