@@ -27,7 +27,7 @@ from . import lag as _lag
 
 
 #: relative geometry change below which the influence matrices are reused (mst-spec 10.8,
-#: LiftingLineWing.influence): loads within 1e-4 of their peak on the default rig case
+#: LiftingLineWing.influence): loads within 3e-4 of their peak on the default rig case
 REUSE_TOLERANCE = 1e-2
 
 
