@@ -11,6 +11,7 @@ stall limits +-89 deg, sinusoid drive, 20 strips per wing, fixed-k lag (stateles
 """
 import csv
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,12 +21,18 @@ from exuflap import simulate
 from exuflap.config import RunConfig
 
 CSV = Path(__file__).resolve().parents[1] / "benchmarks" / "uvlm" / "uvlm_cases.csv"
+sys.path.insert(0, str(CSV.parent))
 
-# the lifting line's misses of the 10 % goal, (case, figure): recorded error (mst-spec 10.7):
-# k = 0.5 first harmonics (the 2-D one-pole lag C'_inf is 6-7 % below Theodorsen at k = 0.5,
-# mst-spec 6.4), and the net-drag pitched cases, whose thrust is the mean lift's induced drag
-# less a small flapping thrust (the UVLM's oscillating mean lift is 5-9 % above its steady
-# solver's at the same pitch; F2's CT is 7 % of its drag scale, its UVLM corrections +-45 %)
+import static_offset as so  # noqa: E402
+
+# the lifting line's misses of the 10 % goal, (case, figure): recorded error (mst-spec 10.7,
+# 10.9): k = 0.5 first harmonics (the 2-D one-pole lag C'_inf is 6-7 % below Theodorsen at
+# k = 0.5, mst-spec 6.4; the UVLM's oscillating lift carries its solver's offset, below), and
+# the net-drag pitched cases, whose thrust is the mean lift's induced drag less a small
+# flapping thrust: the UVLM's unsteady solver gives a wing at rest 5-9 % more lift and 8-12 %
+# more drag than its steady solver (uvlm_static.csv); against the reference less that offset
+# they are within 3 % (test_against_the_reference_less_its_static_offset). F2's CT is 7 % of
+# its drag scale, its UVLM corrections +-45 %.
 MISSES = {("F2", "CT"): 0.603, ("F6", "CL1"): -0.126, ("F7", "CT"): 0.112, ("H3", "CL1"): -0.105,
           ("H4", "CT"): 0.177}
 # the uniform option's known flapping-thrust excess (thrust-producing flapping cases)
@@ -105,3 +112,33 @@ def test_uniform_option_known_excess(table):
         assert table[cid][2]["CT"] == pytest.approx(want, abs=0.015), cid
     assert table["S1"][2]["CL"] == pytest.approx(0.127, abs=0.01)
     assert abs(table["S1"][1]["CL"]) < 0.02 and abs(table["S1"][1]["CT"]) < 0.02
+
+
+# the lifting line against the reference less its wing's static offset (mst-spec 10.9):
+# recorded (case: mean-lift error, mean-thrust error on the case table's scale), +-1.5 points
+LESS_OFFSET = {"F3": (0.027, -0.107), "H2": (0.012, -0.036), "F2": (0.017, -0.010), "F7": (0.020, 0.027),
+               "H4": (-0.001, 0.007)}
+
+
+@pytest.mark.slow
+def test_against_the_reference_less_its_static_offset(table):
+    """The pitched cases against the UVLM less what its unsteady solver adds to the same wing at
+    rest (benchmarks/uvlm/static_offset.py): the lifting line's mean lift within 3 % where it is
+    3-8 % below the reference itself, and the net-drag cases' thrust (F2, F7, H4: three of the
+    five misses) within 3 %: their excess was the reference's offset in induced drag. Recorded."""
+    off = {cid: o for o in so.offsets().values() for cid in o["like"]}
+    for cid, (want_l, want_t) in LESS_OFFSET.items():
+        case, ll, _ = table[cid]
+        o = off[cid]
+        cl = case["CL_mean"] * (1.0 + ll["CL"])                  # the lifting line's own figures
+        scale = (case["CL_mean"] ** 2 + case["CL1_amp"] ** 2 / 2) / (math.pi * case["aspect_ratio"])
+        near = abs(case["CT_mean"]) < 0.1 * scale
+        ct = case["CT_mean"] + ll["CT"] * (scale if near else abs(case["CT_mean"]))
+        cl_ref, ct_ref = case["CL_mean"] - o["dCL"], case["CT_mean"] - o["dCT"]
+        err_l = cl / cl_ref - 1.0
+        err_t = (ct - ct_ref) / (scale if abs(ct_ref) < 0.1 * scale else abs(ct_ref))
+        assert err_l == pytest.approx(want_l, abs=0.015), (cid, err_l)
+        assert err_t == pytest.approx(want_t, abs=0.015), (cid, err_t)
+        assert abs(err_l) < 0.03 and abs(ll["CL"]) > 0.03
+        if (cid, "CT") in MISSES:                               # the net-drag misses
+            assert abs(err_t) < 0.03 and abs(ll["CT"]) > 0.04, (cid, err_t, ll["CT"])

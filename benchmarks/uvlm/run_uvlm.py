@@ -32,6 +32,7 @@ Usage (in the UVLM venv, from the repository root):
     python benchmarks/uvlm/run_uvlm.py study F3 --levels coarse --wake free
     python benchmarks/uvlm/run_uvlm.py reference             # uvlm_cases.csv from the recorded runs
     python benchmarks/uvlm/run_uvlm.py list                  # the case table
+    python benchmarks/uvlm/run_uvlm.py static                # the unsteady solver at rest (uvlm_static.csv)
 Every run is a row of uvlm_convergence.csv (key: case, resolution, wake; replaced when rerun);
 the medium run also writes its last cycle to uvlm_timeseries.csv and the right wing's section
 loads over it to uvlm_span.csv.
@@ -441,6 +442,50 @@ def write_reference():
               f"CT {r['CT_mean']:.5f}  [base CT {float(r['CT_mean_base']):.5f}]", flush=True)
 
 
+# The unsteady solver at rest against the steady solver (README: "The unsteady solver's static
+# offset"): each pitched case's wing, pitch and frequency with a plunge of 1e-7 chords (a wing at
+# rest in the unsteady solver), and the steady solver on the same wing; the quasi-steady plunge
+# (k 0.02) checks the oscillating lift the same way. uvlm_static.csv, one row per run.
+STATIC = [  # (id, cases whose wing, pitch and frequency it has, case)
+    ("R-F3", "F3 H2", _case("R-F3", "plunge", AR_P, freq=4.0, amp=1e-7, pitch=5.0)),
+    ("R-F1", "F1", _case("R-F1", "plunge", AR_P, k=0.1, amp=1e-7, pitch=5.0)),
+    ("R-F2", "F2", _case("R-F2", "plunge", AR_P, k=0.2, amp=1e-7, pitch=10.0)),
+    ("R-F6", "F6", _case("R-F6", "plunge", 8.0, k=0.5, amp=1e-7, pitch=5.0)),
+    ("R-F7", "F7", _case("R-F7", "plunge", 6.0, k=0.3, amp=1e-7, pitch=15.0)),
+    ("R-H4", "H4", _case("R-H4", "plunge", 4.0, k=0.1, amp=1e-7, pitch=10.0)),
+    ("Q", "", _case("Q", "plunge", AR_P, k=0.02, amp=1.0, pitch=0.0)),
+]
+STATIC_LEVELS = {"R-F3": ["medium", "medium-nc12", "medium-ns32", "medium-spc96"],
+                 "R-F1": ["medium", "medium-nc12"], "Q": ["medium", "medium-nc12"]}
+STATIC_COLS = ["static_id", "like_cases", "solver", "aspect_ratio", "pitch_deg", "reduced_frequency",
+               "plunge_amplitude_m", "chord_m", "resolution", "CL_mean", "CL1_amp", "CT_mean"]
+
+
+def run_static(force=False):
+    """Every STATIC run not yet in uvlm_static.csv: the unsteady solver at its levels and, for the
+    wings at rest, the steady solver at medium and the two panel halvings."""
+    path = HERE / "uvlm_static.csv"
+    done = {(r["static_id"], r["solver"], r["resolution"]) for r in _read(path)}
+    for sid, like, case in STATIC:
+        steady = dict(case, case_id=sid, kind="steady", frequency_hz=0.0, reduced_frequency=0.0,
+                      plunge_amplitude_m=0.0)
+        jobs = [("unsteady", case, lev) for lev in STATIC_LEVELS.get(sid, ["medium", "medium-nc12", "medium-ns32"])]
+        if sid != "Q":
+            jobs += [("steady", steady, lev) for lev in ("medium", "medium-nc12", "medium-ns32")]
+        for solver, c, lev in jobs:
+            if (sid, solver, lev) in done and not force:
+                continue
+            row, _, _ = run_case(c, lev)
+            out = dict(static_id=sid, like_cases=like, solver=solver, aspect_ratio=case["aspect_ratio"],
+                       pitch_deg=case["pitch_deg"], reduced_frequency=case["reduced_frequency"],
+                       plunge_amplitude_m=case["plunge_amplitude_m"], chord_m=case["chord_m"], resolution=lev,
+                       CL_mean=row["CL_mean"], CL1_amp=row["CL1_amp"], CT_mean=row["CT_mean"])
+            rows = [r for r in _read(path) if (r["static_id"], r["solver"], r["resolution"]) != (sid, solver, lev)]
+            _write(path, rows + [{k: _fmt(out[k]) for k in STATIC_COLS}], STATIC_COLS)
+            print(f"{sid} {solver} {lev}: CL {out['CL_mean']:.5f} CL1 {out['CL1_amp']:.5f} CT {out['CT_mean']:.6f}",
+                  flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -454,7 +499,12 @@ def main(argv=None):
     p.add_argument("--force", action="store_true")
     sub.add_parser("reference", help="uvlm_cases.csv from the runs in uvlm_convergence.csv")
     sub.add_parser("list")
+    p = sub.add_parser("static", help="the unsteady solver at rest against the steady solver (uvlm_static.csv)")
+    p.add_argument("--force", action="store_true")
     args = ap.parse_args(argv)
+    if args.cmd == "static":
+        run_static(force=args.force)
+        return 0
     if args.cmd == "list":
         for c in CASES:
             print(json.dumps(c))
