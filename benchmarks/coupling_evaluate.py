@@ -1,6 +1,7 @@
 """Benchmark: cost of one strip-load evaluation of the implicit coupling, by piece (issue 6).
 
-Builds the default case (ffrf wings, 20 strips per wing), integrates 0.3 flap cycles to get a
+Builds the default case (ffrf wings, 20 strips per wing; ``--variant``: another case of
+benchmarks/rig_cycle.py, e.g. ``spar-film``), integrates 0.3 flap cycles to get a
 moving, deformed state, then times repeated calls at that frozen state and prints one JSON
 object per piece:
   {"benchmark": "coupling_evaluate", "piece": ..., "us_per_call": ..., "share_of_evaluate": ...,
@@ -11,7 +12,7 @@ section states (reads + strip rows + section frames), the strip kinematics, the 
 momentum rate of the recorder (the inertial load-cell part). Best of ``--repeat`` blocks of
 ``--calls`` calls each.
 
-Run:  python3 benchmarks/coupling_evaluate.py [--calls 2000] [--repeat 3] [--root PATH]
+Run:  python3 benchmarks/coupling_evaluate.py [--calls 2000] [--repeat 3] [--variant NAME] [--root PATH]
 """
 from __future__ import annotations
 
@@ -43,6 +44,7 @@ def main(argv=None):
     ap.add_argument("--calls", type=int, default=2000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--root", default=os.path.join(HERE, ".."))
+    ap.add_argument("--variant", default="default", help="a variant of benchmarks/rig_cycle.py (e.g. spar-film)")
     args = ap.parse_args(argv)
     sys.path.insert(0, os.path.abspath(args.root))
     from exuflap.aero import kinematics, strips
@@ -51,7 +53,9 @@ def main(argv=None):
     from exuflap.rig.solver import simulate_rig
     from exuflap.rig.wings import section_states
 
-    d = RunConfig()
+    from rig_cycle import variants
+
+    d = variants(RunConfig, os.path.abspath(args.root))[args.variant]
     cfg = dataclasses.replace(d, solver=dataclasses.replace(d.solver, cycles=0.3))
     C = StripCoupling(cfg)
     _, (_, mbs, rig) = simulate_rig(cfg, C, return_system=True)
@@ -81,6 +85,11 @@ def main(argv=None):
                                                    for w, s in zip(C.wings, C.slices)],
         "momentum_rate (recorder, per step)": lambda: rig.momentum_rate(mbs),
     }
+    if getattr(C, "aero_jacobian", False):      # the load derivatives' refresh (every few steps)
+        def refresh():
+            C._n_post = -1
+            C._update_aero_jacobian(mbs, t)
+        pieces["aero Jacobian refresh (per refresh)"] = refresh
     machine = machine_text()
     total = None
     for name, f in pieces.items():

@@ -30,7 +30,7 @@ from .aero.sections import sections_from_rows
 from .aero.stations import per_span, station_matrix
 from .aero_config import aero_inputs_from_config, strip_set_from_config
 from .rig.wings import section_states
-from .rig.wings.base import MODAL_AERO_JACOBIAN
+from .rig.wings.base import LOCAL_MODES, MODAL_AERO_JACOBIAN
 
 
 class StripCoupling:
@@ -64,6 +64,7 @@ class StripCoupling:
         self._el_ref = None
         self._hold = None
         self._sw_hist = []   # switch angles of the last three accepted steps, oldest first
+        self._groups = None  # (mode reach, mode groups) of the grouped load derivatives
         self.predict_regimes = bool(predict_regimes)
 
     # -- set-up ---------------------------------------------------------------------------
@@ -226,7 +227,7 @@ class StripCoupling:
         # its modal accelerations and velocities, at the accepted state with its regimes held,
         # for Newton's iteration matrix of the next step (WingModel capability
         # "modal_aero_jacobian": strip_rows, mode_row_changes, modal_force, set_aero_matrices). One
-        # kernel call: copy j of all strips has mode j of every wing perturbed.
+        # kernel call: copy k of all strips has the modes of group k of every wing perturbed.
         self._n_post += 1
         if self._n_post % self.aero_jacobian_every:
             return True
@@ -237,13 +238,25 @@ class StripCoupling:
         dq = 1e-3
         # (the aerodynamic stiffness, d/dq, was tried and made no difference)
         d_vel, d_acc = zip(*(w.mode_row_changes(dq) for w in wings))
+        # Wings whose modes move only nearby strips ("local_modes"; the strip loads are local
+        # without the lifting line): modes that reach no common modal force share a copy
+        # (grouped differences, the same derivatives from fewer copies); else one mode a copy.
+        local = not self.induced and all(LOCAL_MODES in w.capabilities for w in wings)
+        reach = wings[0].mode_reach() if local else None
+        if local:
+            if self._groups is None or self._groups[0].shape != reach.shape or np.any(self._groups[0] != reach):
+                self._groups = (reach, mode_groups(reach))
+            groups = self._groups[1]
+        else:
+            groups = [[j] for j in range(nm)]
         rows = list(X)
         for d in (d_acc, d_vel):
-            for j in range(nm):
-                rows.extend(Xw + dw[j] for Xw, dw in zip(X, d))
-        sides = [w.side for w in wings] * (1 + 2 * nm)
+            for g in groups:
+                rows.extend(Xw + dw[g].sum(axis=0) for Xw, dw in zip(X, d))
+        ng = len(groups)
+        ncp = 1 + 2 * ng
+        sides = [w.side for w in wings] * ncp
         st = sections_from_rows(rows, sides)
-        ncp = 1 + 2 * nm
         kin = kinematics.section_kinematics(self.air_velocity, st.v_le, st.a_le, st.e_c, st.e_n,
                                             st.theta_dot, st.theta_ddot, validate=False)
         hold = tuple(None if h is None else np.tile(h, ncp) for h in loads0.switch)
@@ -264,10 +277,19 @@ class StripCoupling:
         nw = len(wings)
         f_le = f_le.reshape(ncp, nw, n, 3)
         f_te = f_te.reshape(ncp, nw, n, 3)
+        group_of = np.empty(nm, int)
+        for k, g in enumerate(groups):
+            group_of[g] = k
         for i, w in enumerate(wings):
-            Q = np.array([w.modal_force(f_le[c, i], f_te[c, i]) for c in range(ncp)])
-            M = -(Q[1:1 + nm] - Q[0]).T / dq
-            D = -(Q[1 + nm:] - Q[0]).T / dq
+            if local:
+                Q = w.modal_forces(f_le[:, i], f_te[:, i])
+            else:
+                Q = np.array([w.modal_force(f_le[c, i], f_te[c, i]) for c in range(ncp)])
+            # column j: the change of the copy that moved mode j, where mode j reaches
+            M = -(Q[1:1 + ng] - Q[0]).T[:, group_of] / dq
+            D = -(Q[1 + ng:] - Q[0]).T[:, group_of] / dq
+            if local:
+                M, D = M * reach, D * reach
             w.set_aero_matrices(M, D)
         return True
 
@@ -301,3 +323,15 @@ class StripCoupling:
             q = self._stations_W @ per_span(loads.normal_N[:n], self.width)
             out.update(zip(self.station_columns, map(float, q)))
         return out
+
+
+def mode_groups(reach) -> list:
+    """Modes that may be perturbed in one copy: greedy colouring of the modes such that no two
+    modes of a group reach a common modal force (``reach[i, j]``: force i depends on mode j)."""
+    reach = np.asarray(reach, bool)
+    clash = (reach.T.astype(int) @ reach.astype(int)) > 0
+    colour = np.full(reach.shape[1], -1)
+    for j in range(reach.shape[1]):
+        used = set(colour[clash[j] & (colour >= 0)].tolist())
+        colour[j] = next(c for c in range(reach.shape[1]) if c not in used)
+    return [np.flatnonzero(colour == c) for c in range(colour.max() + 1)]

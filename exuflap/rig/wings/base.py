@@ -36,7 +36,8 @@ from .section import plate_mass_properties, wing_section
 # Known optional capabilities (WingModel.capabilities); the coupling uses them when declared.
 MODAL_AERO_JACOBIAN = "modal_aero_jacobian"
 BATCHED_SECTIONS = "batched_sections"
-CAPABILITIES = (MODAL_AERO_JACOBIAN, BATCHED_SECTIONS)
+LOCAL_MODES = "local_modes"
+CAPABILITIES = (MODAL_AERO_JACOBIAN, BATCHED_SECTIONS, LOCAL_MODES)
 
 # Peak memory of the process itself (Python, numpy, scipy, Exudyn and a small rig): measured
 # peak RSS of a rigid-wing or beam-wing run is 52-53 MB; the memory estimates start here.
@@ -203,7 +204,10 @@ class WingModel(abc.ABC):
       ``"modal_aero_jacobian"`` (``n_modes``, ``strip_rows``, ``mode_row_changes``,
       ``modal_force``, ``set_aero_matrices``: the strip loads' modal derivatives go into
       Newton's matrix), ``"batched_sections"`` (a classmethod ``section_states(wings, mbs)``
-      reads several wings of the model in one vectorized pass);
+      reads several wings of the model in one vectorized pass), ``"local_modes"`` (with the
+      modal aero Jacobian: ``mode_reach()``, the (n_modes, n_modes) pattern of which modal force
+      a mode can move, and ``modal_forces`` of stacked copies: the coupling perturbs modes that
+      reach no common force in one copy);
     * ``solver_defaults`` -- solver keys (``{"newton": "full"}``, ...) this model wants where
       the run file, ``--set``, a sweep and the Python API leave them out (exuflap.case.resolve);
     * :meth:`wing_mass_kg`, :meth:`memory_estimate_bytes`, :meth:`clamped_frequencies`,

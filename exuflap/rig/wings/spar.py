@@ -46,112 +46,15 @@ import numpy as np
 
 from ...aero.sections import SectionState
 from ...errors import UserError
-from .base import BATCHED_SECTIONS, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_matrix
+from .base import BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_matrix
 from .modes import clamped_ode2_modes, mode_list
-from .section import plate_shear_modulus, spar_tube
+from .section import spar_tube
+from .spar_kinematics import cross, rotation_matrices, sections, sparse_container, unit
+from .spar_section import chord_at, first_frequency_estimate, section_stiffness, skin_piece
 
-# The spar's axial stiffness in the beam section is E A times this factor. The tube's E A
-# (1.7e6 N for a 6/4 mm carbon tube) is ~900 x its bending stiffness per element (E A h^2 / E I)
-# and puts Newton's round-off floor above the default tolerance (modified Newton at 1e-4 fails
-# on the film wing, exudyn-notes 4); 1 % of it still keeps the first axial mode ~10 x above the
-# first torsion mode, and axial strains of ~1e-4 under the wing's centrifugal load change the
-# default case's mean load cells by < 0.2 % (measured, docs/validation.md).
-AXIAL_STIFFNESS_FACTOR = 0.01
+__all__ = ["SparWing", "chord_at", "section_stiffness", "skin_piece"]
+
 SPAR_COLOR = [0.15, 0.15, 0.15, 1.0]
-_GAUSS = np.polynomial.legendre.leggauss(6)
-
-
-def _cross(a, b):
-    """Row-wise cross product with broadcasting (a few rows: 3-5 x faster than np.cross)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a1 * b2 - a2 * b1
-    out[..., 1] = a2 * b0 - a0 * b2
-    out[..., 2] = a0 * b1 - a1 * b0
-    return out
-
-
-def _unit(v):
-    return v / np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
-
-
-def _rotation_matrices(rv):
-    """(n, 3) rotation vectors -> (n, 3, 3) rotation matrices (Rodrigues)."""
-    th2 = np.einsum("ij,ij->i", rv, rv)
-    small = th2 < 1e-12
-    th = np.sqrt(np.where(small, 1.0, th2))
-    a = np.where(small, 1.0 - th2 / 6.0, np.sin(th) / th)
-    b = np.where(small, 0.5 - th2 / 24.0, (1.0 - np.cos(th)) / (th * th))
-    x, y, z = rv[:, 0], rv[:, 1], rv[:, 2]
-    R = np.empty((len(rv), 3, 3))
-    R[:, 0, 0] = 1.0 - b * (y * y + z * z)
-    R[:, 1, 1] = 1.0 - b * (x * x + z * z)
-    R[:, 2, 2] = 1.0 - b * (x * x + y * y)
-    bxy, bxz, byz = b * x * y, b * x * z, b * y * z
-    R[:, 0, 1], R[:, 1, 0] = bxy - a * z, bxy + a * z
-    R[:, 0, 2], R[:, 2, 0] = bxz + a * y, bxz - a * y
-    R[:, 1, 2], R[:, 2, 1] = byz - a * x, byz + a * x
-    return R
-
-
-def chord_at(cfg, y_m) -> np.ndarray:
-    """Local chord (m) of the planform at span stations ``y_m`` from the root (the leading edge is
-    the spar's straight line x = 0: :meth:`SparWing.check_config`)."""
-    return np.asarray(cfg.wing.shape.chord(np.asarray(y_m, float)), float)
-
-
-def section_stiffness(cfg, chord) -> np.ndarray:
-    """(m, 6) diagonal beam-section stiffness ``(EA, kGA_y, kGA_z, GJ, EI_flap, EI_edge)`` of the
-    spar model at local chords ``chord`` (module docstring: the issue's law for GJ and EI_flap)."""
-    w = cfg.wing
-    sp, p = w.structure.spar, w.structure.plate
-    tube = spar_tube(sp)
-    a_s, i_s = (tube.area, tube.second_moment) if tube is not None else (0.0, 0.0)
-    c = np.atleast_1d(np.asarray(chord, float))
-    t, e = p.thickness_m, p.youngs_modulus_pa
-    g = plate_shear_modulus(p)
-    d = e * t ** 3 / (12.0 * (1.0 - p.poisson_ratio ** 2))
-    ea = (sp.youngs_modulus_pa * a_s + e * t * c) * AXIAL_STIFFNESS_FACTOR
-    ga = 0.5 * sp.shear_modulus_pa * a_s + (5.0 / 6.0) * g * t * c
-    gj = sp.shear_modulus_pa * 2.0 * i_s + g * c * t ** 3 / 3.0
-    ei_flap = sp.youngs_modulus_pa * i_s + d * c
-    ei_edge = sp.youngs_modulus_pa * i_s + e * t * c ** 3 / 12.0
-    return np.stack([ea, ga, ga, gj, ei_flap, ei_edge], -1)
-
-
-def skin_piece(cfg, a, b, s_ref):
-    """Mass, first moments and second-moment matrix ``int r r^T dm`` of the skin between span
-    stations ``a`` and ``b`` (root axes: x chord from the LE, u = s - s_ref along the span, z
-    normal), Gauss quadrature along the span (the local chord may vary), exact across it."""
-    p = cfg.wing.structure.plate
-    rt, t = p.density_kg_m3 * p.thickness_m, p.thickness_m
-    xg, wg = _GAUSS
-    s = 0.5 * (a + b) + 0.5 * (b - a) * xg
-    wq = 0.5 * (b - a) * wg
-    c = chord_at(cfg, s)
-    u = s - s_ref
-    m = rt * np.sum(wq * c)
-    s1 = rt * np.array([np.sum(wq * c * c / 2.0), np.sum(wq * u * c), 0.0])
-    ixx, iuu, ixu = rt * np.sum(wq * c ** 3 / 3.0), rt * np.sum(wq * u * u * c), rt * np.sum(wq * u * c * c / 2.0)
-    izz = rt * np.sum(wq * c * t * t / 12.0)
-    return m, s1, np.array([[ixx, ixu, 0.0], [ixu, iuu, 0.0], [0.0, 0.0, izz]])
-
-
-def _first_frequency_estimate(cfg) -> float:
-    """Lower of the uncoupled clamped first bending and torsion frequencies (Hz) of the uniform
-    spar-and-skin section: the frequency the stiffness-proportional damping is matched at."""
-    w = cfg.wing
-    L, c = w.half_span_m, w.chord_m
-    k6 = section_stiffness(cfg, c)[0]
-    p, sp = w.structure.plate, w.structure.spar
-    tube = spar_tube(sp)
-    ms = sp.density_kg_m3 * tube.area if tube is not None else 0.0
-    js = sp.density_kg_m3 * 2.0 * tube.second_moment if tube is not None else 0.0
-    mk = p.density_kg_m3 * p.thickness_m * c
-    fb = 1.875104069 ** 2 / (2.0 * math.pi * L * L) * math.sqrt(k6[4] / (mk + ms))
-    ft = 1.0 / (4.0 * L) * math.sqrt(k6[3] / (mk * c * c / 3.0 + js))
-    return min(fb, ft)
 
 
 class SparWing(WingModel):
@@ -166,7 +69,7 @@ class SparWing(WingModel):
 
     name = "spar"
     size_keys = ("structure.spar_elements",)
-    capabilities = frozenset({MODAL_AERO_JACOBIAN, BATCHED_SECTIONS})
+    capabilities = frozenset({MODAL_AERO_JACOBIAN, BATCHED_SECTIONS, LOCAL_MODES})
     # 1 ms: the film wing's torsion (wind-on ~28 Hz, where MST-Stall's dynamic band drives it)
     # needs ~35 steps per period; at the project's 1/256 s the pitch-20 mean vertical load cell
     # is 2.7 % off a 0.5 ms reference, at 1 ms 0.04 % (docs/validation.md section 7)
@@ -299,7 +202,7 @@ class SparWing(WingModel):
         self.beta = 0.0
         self.dampers = []
         if cfg.structure.damping_ratio > 0.0:
-            self.beta = 2.0 * cfg.structure.damping_ratio / (2.0 * math.pi * _first_frequency_estimate(cfg))
+            self.beta = 2.0 * cfg.structure.damping_ratio / (2.0 * math.pi * first_frequency_estimate(cfg))
             for k in range(ne):
                 D = self.beta * np.diag([K6[k, 0], 0.0, 0.0, K6[k, 3], K6[k, 4], K6[k, 5]]) / h[k]
                 self.dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
@@ -324,8 +227,9 @@ class SparWing(WingModel):
         # the load object: strip loads as generalized forces + Newton-matrix terms (docstring)
         self._nd = nd6 = 6 * (ne + 1)
         z = np.zeros((nd6, nd6))
-        self.load_object = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=list(self.nodes), massMatrix=z,
-                                                             stiffnessMatrix=z, dampingMatrix=z,
+        self.load_object = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=list(self.nodes), massMatrix=sparse_container(z),
+                                                             stiffnessMatrix=sparse_container(z),
+                                                             dampingMatrix=sparse_container(z),
                                                              forceVector=np.zeros(nd6)))
         self._mbs = mbs
         self._Ma = self._Da = None
@@ -339,6 +243,7 @@ class SparWing(WingModel):
                           marker_clamp=m0)
         self._ref = np.array([mbs.GetNode(nd)["referenceCoordinates"] for nd in self.nodes], float)
         self._idx = None
+        self._read_last = None
         if newton_added_mass is None:
             newton_added_mass = cfg.aero.model != "none"
         if newton_added_mass:
@@ -352,17 +257,19 @@ class SparWing(WingModel):
         motion of the strip's mid-chord point, in the nodes' coordinates (undeformed wing)."""
         R = np.repeat((self.mount.rotation0 @ self.R_nr)[None], self.ne + 1, 0)
         X = self._Wb @ np.hstack([R[:, :, 1], R[:, :, 2]])
-        e_c = _unit(-self.side * X[:, 0:3])
-        e_n = _unit(X[:, 3:6])
-        rxn = _cross(0.5 * self.strip_chord[:, None] * e_c, e_n)      # mid-chord arm x normal
+        e_c = unit(-self.side * X[:, 0:3])
+        e_n = unit(X[:, 3:6])
+        rxn = cross(0.5 * self.strip_chord[:, None] * e_c, e_n)      # mid-chord arm x normal
         G = np.einsum("sk,si->ski", self._Wb, np.hstack([e_n, rxn @ R[0]]))   # (strip, node, 6)
         G = G.reshape(self.n, -1)
         return (G.T * ma) @ G, (G.T * da) @ G
 
     def _set_matrices(self, Ma, Da):
+        # sparse: the dense 6 (ne+1) square would put every zero into each Jacobian and mass
+        # matrix (about half of Exudyn's Jacobian time at 10 elements, measured)
         self._Ma, self._Da = Ma, Da
-        self._mbs.SetObjectParameter(self.load_object, "massMatrix", Ma)
-        self._mbs.SetObjectParameter(self.load_object, "dampingMatrix", Da)
+        self._mbs.SetObjectParameter(self.load_object, "massMatrix", sparse_container(Ma))
+        self._mbs.SetObjectParameter(self.load_object, "dampingMatrix", sparse_container(Da))
 
     # -- state reads ----------------------------------------------------------------------
     def _index(self, mbs):
@@ -377,7 +284,7 @@ class SparWing(WingModel):
         velocity coordinates = body-fixed angular velocity; checked against GetNodeOutput)."""
         ix = self._idx
         qn, qtn = q[ix], qt[ix]
-        R = _rotation_matrices(self._ref[:, 3:] + qn[:, 3:])
+        R = rotation_matrices(self._ref[:, 3:] + qn[:, 3:])
         P = self._ref[:, :3] + qn[:, :3]
         Wg = np.einsum("nij,nj->ni", R, qtn[:, 3:])
         if qtt is None:
@@ -391,29 +298,19 @@ class SparWing(WingModel):
         q = np.asarray(sd.GetODE2Coordinates())
         qt = np.asarray(sd.GetODE2Coordinates_t())
         qtt = np.asarray(sd.GetODE2Coordinates_tt()) if acc else None
-        return self._nodes_state(q, qt, qtt)
-
-    @staticmethod
-    def _sections(P, V, Wg, R, A, AL, W, side, chord):
-        """Section state of strips interpolated by W (rows: strips, columns: nodes) from node
-        states; ``side`` and ``chord`` per strip row. Returns the state and (e_c, e_n, e_p, om)."""
-        X = W @ np.hstack([P, V, A, Wg, AL, R[:, :, 1], R[:, :, 2]])
-        pm, vm, am, om, al = X[:, 0:3], X[:, 3:6], X[:, 6:9], X[:, 9:12], X[:, 12:15]
-        e_c = _unit(-side * X[:, 15:18])
-        en = X[:, 18:21]
-        e_n = _unit(en - np.einsum("ij,ij->i", en, e_c)[:, None] * e_c)
-        rc = chord[:, None] * e_c
-        wr = _cross(om, rc)
-        ar = _cross(al, rc) + _cross(om, wr)
-        e_p = _cross(e_n, e_c)
-        st = SectionState(p_le=pm, v_le=vm, a_le=am, e_c=e_c, e_n=e_n,
-                          theta_dot=np.einsum("ij,ij->i", om, e_p), theta_ddot=np.einsum("ij,ij->i", al, e_p),
-                          p_te=pm + rc, v_te=vm + wr, a_te=am + ar)
-        return st, (e_c, e_n, e_p, om)
+        # the read-outs of one output step (momentum, tip, energies) read the same state: the
+        # node states are computed once per state
+        last = self._read_last
+        if (last is not None and np.array_equal(last[0], q) and np.array_equal(last[1], qt)
+                and (qtt is None or (last[2] is not None and np.array_equal(last[2], qtt)))):
+            return last[3]
+        out = self._nodes_state(q, qt, qtt)
+        self._read_last = (q, qt, qtt, out)
+        return out
 
     def _section(self, state):
         P, V, Wg, R, A, AL, qtn, qttn = state
-        st, frame = self._sections(P, V, Wg, R, A, AL, self._Wb, float(self.side), self.strip_chord)
+        st, frame = sections(P, V, Wg, R, A, AL, self._Wb, float(self.side), self.strip_chord)
         self._iterate = (R, qtn, qttn) + frame
         return st
 
@@ -445,10 +342,10 @@ class SparWing(WingModel):
         q = np.asarray(sd.GetODE2Coordinates())[idx]
         qt = np.asarray(sd.GetODE2Coordinates_t())[idx]
         qtt = np.asarray(sd.GetODE2Coordinates_tt())[idx]
-        R = _rotation_matrices(ref[:, 3:] + q[:, 3:])
+        R = rotation_matrices(ref[:, 3:] + q[:, 3:])
         Wg = np.einsum("nij,nj->ni", R, qt[:, 3:])
         AL = np.einsum("nij,nj->ni", R, qtt[:, 3:])
-        st, (e_c, e_n, e_p, om) = cls._sections(ref[:, :3] + q[:, :3], qt[:, :3], Wg, R, qtt[:, :3], AL, W, side, chord)
+        st, (e_c, e_n, e_p, om) = sections(ref[:, :3] + q[:, :3], qt[:, :3], Wg, R, qtt[:, :3], AL, W, side, chord)
         for k, w in enumerate(wings):
             a, b, r0, r1 = cuts[k], cuts[k + 1], rows[k], rows[k + 1]
             w._iterate = (R[a:b], qt[a:b], qtt[a:b], e_c[r0:r1], e_n[r0:r1], e_p[r0:r1], om[r0:r1])
@@ -457,7 +354,7 @@ class SparWing(WingModel):
     def _generalized_forces(self, f_le, f_te, R, e_c):
         """(6 (ne+1),) node forces (global) and moments (node axes) of the strip point forces."""
         NF = self._Wb_T @ (f_le + f_te)
-        NM = self._Wb_T @ _cross(self.strip_chord[:, None] * e_c, f_te)
+        NM = self._Wb_T @ cross(self.strip_chord[:, None] * e_c, f_te)
         return np.hstack([NF, np.matmul(NM[:, None, :], R)[:, 0, :]]).ravel()
 
     def apply_strip_loads(self, mbs, f_le, f_te, *, same_iterate=False):
@@ -485,7 +382,7 @@ class SparWing(WingModel):
         out[:n] = np.hstack([st.p_le, st.v_le, st.a_le])
         out[n:2 * n] = np.hstack([st.p_te, st.v_te, st.a_te])
         out[2 * n:, 0:3] = self.side * e_p
-        out[2 * n:, 3:6] = self.side * _cross(om, e_p)
+        out[2 * n:, 3:6] = self.side * cross(om, e_p)
         self._rows = (e_c, e_p, om, R[1:, :, 2].copy(), R[1:, :, 0].copy())
         return out
 
@@ -498,26 +395,40 @@ class SparWing(WingModel):
         r = self.strip_chord[:, None] * e_c
         w = self._Wb[:, 1:].T[:, :, None] * dq          # (ne, n, 1)
         dn, da = w * nk[:, None, :], w * sk[:, None, :]
-        dar = _cross(da, r[None])
+        dar = cross(da, r[None])
         d_vel = np.zeros((2 * ne, 3 * n, 9))
         d_acc = np.zeros((2 * ne, 3 * n, 9))
         d_acc[0::2, :n, 6:9] = d_acc[0::2, n:2 * n, 6:9] = dn
         d_vel[0::2, :n, 3:6] = d_vel[0::2, n:2 * n, 3:6] = dn
         d_acc[1::2, n:2 * n, 6:9] = dar
         d_vel[1::2, n:2 * n, 3:6] = dar
-        d_vel[1::2, n:2 * n, 6:9] = _cross(da, _cross(om, r)[None]) + _cross(om[None], dar)
-        d_vel[1::2, 2 * n:, 3:6] = self.side * _cross(da, e_p[None])
+        d_vel[1::2, n:2 * n, 6:9] = cross(da, cross(om, r)[None]) + cross(om[None], dar)
+        d_vel[1::2, 2 * n:, 3:6] = self.side * cross(da, e_p[None])
         return d_vel, d_acc
 
     def modal_force(self, f_le, f_te, R=None):
         """Generalized forces of the strip point forces on the modes of :meth:`mode_row_changes`
         (state of the last :meth:`strip_rows`)."""
+        return self.modal_forces(f_le, f_te)
+
+    # -- capability "local_modes": each mode moves only the strips of its node's hat ---------
+    def mode_reach(self) -> np.ndarray:
+        """(n_modes, n_modes) bool: modal force i can depend on mode j (their nodes' hats share a
+        strip); the strip loads are local in the span (no lifting line), so the coupling may
+        perturb modes that reach no common modal force in one copy."""
+        S = (self._Wb[:, 1:] != 0.0).astype(float)        # strips x free nodes
+        node = (S.T @ S) > 0.0
+        return np.repeat(np.repeat(node, 2, 0), 2, 1)
+
+    def modal_forces(self, f_le, f_te):
+        """:meth:`modal_force` of stacked copies: ``f_le, f_te`` (..., n, 3) -> (..., n_modes)."""
         e_c, e_p, om, nk, sk = self._rows
-        NF = self._Wb_T[1:] @ (f_le + f_te)
-        NM = self._Wb_T[1:] @ _cross(self.strip_chord[:, None] * e_c, f_te)
-        Q = np.empty(2 * self.ne)
-        Q[0::2] = np.einsum("ij,ij->i", NF, nk)
-        Q[1::2] = np.einsum("ij,ij->i", NM, sk)
+        W = self._Wb_T[1:]
+        NF = np.matmul(W, f_le + f_te)
+        NM = np.matmul(W, cross(self.strip_chord[:, None] * e_c, f_te))
+        Q = np.empty(NF.shape[:-2] + (2 * self.ne,))
+        Q[..., 0::2] = np.einsum("...ij,ij->...i", NF, nk)
+        Q[..., 1::2] = np.einsum("...ij,ij->...i", NM, sk)
         return Q
 
     def set_aero_matrices(self, M, D):
@@ -542,7 +453,7 @@ class SparWing(WingModel):
             W, c = last[1], last[2]
         P, V, Wg, R, *_ = self._read(mbs, acc=False)
         p_le = W @ P
-        return p_le, p_le + c[:, None] * _unit(-self.side * (W @ R[:, :, 1]))
+        return p_le, p_le + c[:, None] * unit(-self.side * (W @ R[:, :, 1]))
 
     def _tip_in_root(self, mbs):
         P, V, Wg, R, *_ = self._read(mbs, acc=False)
@@ -564,7 +475,7 @@ class SparWing(WingModel):
         motion linearly, so this is its exact momentum rate) + each rib's m a_cm."""
         P, V, Wg, R, A, AL, *_ = self._read(mbs)
         r = np.einsum("nij,nj->ni", R, self.rib_com)
-        return self.m_node @ A + self.rib_m @ (A + _cross(AL, r) + _cross(Wg, _cross(Wg, r)))
+        return self.m_node @ A + self.rib_m @ (A + cross(AL, r) + cross(Wg, cross(Wg, r)))
 
     def kinetic_energy(self, mbs) -> float:
         """Spar: m' h/3 (v0^2 + v0.v1 + v1^2) per element (linear interpolation) + lumped rotary
@@ -575,7 +486,7 @@ class SparWing(WingModel):
         ke = 0.5 * (self.mass_per_length_spar * float(self.h @ np.sum(v0 * v0 + v0 * v1 + v1 * v1, 1)) / 3.0
                     + float(np.sum(self.J_node * Wl * Wl)))
         r = np.einsum("nij,nj->ni", R, self.rib_com)
-        ke += float(0.5 * self.rib_m @ np.sum(V * V, 1) + self.rib_m @ np.sum(V * _cross(Wg, r), 1)
+        ke += float(0.5 * self.rib_m @ np.sum(V * V, 1) + self.rib_m @ np.sum(V * cross(Wg, r), 1)
                     + 0.5 * np.einsum("ni,nij,nj->", Wl, self.rib_J, Wl))
         return ke
 
