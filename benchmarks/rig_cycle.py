@@ -8,14 +8,17 @@ implicit coupling, ``solver.step_s``) and the variants lifting line (``aero.indu
 iterative coupling, beam wing, half rig, the prescribed rigid analysis (``structure.model =
 'none'``, no Exudyn), the default without the stored states (``output.states = false``) and the
 spar-and-film wing (``spar-film``: wings/rect-ar558-spar-film.toml, ``structure.model = 'spar'``,
-its model's 1 ms step), then
+its model's default numerics; ``spar-film-1ms``: its earlier ones, 1 ms and regime re-solves), then
   {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder /
                                              stored-states recorder,
                                              and strip evaluations / regime re-solves per step
   {"benchmark": "rig_cycle_accuracy", ...}  mean load-cell forces (last cycle) of the default
                                              case (and the spar-film variant) at its step and at
                                              1 ms against a fine-step reference (0.25 ms): the 1 %
-                                             check (0.5 % for the spar wing)
+                                             check (0.5 % for the spar wing, whose MST-Stall
+                                             torsional limit cycle scatters the cycle means by
+                                             +-2 %: there the mean over cycles 3 to
+                                             --accuracy-cycles, and its standard error)
 Per variant: ``--cycles`` cycles are simulated (the crank ramp takes ``rig.ramp_cycles``); the
 wall time is taken between the ends of cycle 1 and of the last cycle, from time stamps of the
 solver's accepted steps (``time.perf_counter``), so the model build and the start-up cycle are
@@ -39,6 +42,10 @@ import platform
 import sys
 import time
 
+import numpy as np
+
+KEYS = ("loadcell_vertical_N", "loadcell_horizontal_N")
+
 
 def machine_text() -> str:
     cpu = platform.processor() or ""
@@ -60,7 +67,7 @@ def _replace(cfg, **sections):
 def variants(RunConfig, root="."):
     d = RunConfig()
     # the spar-and-film wing (issue 12): GE-beam leading-edge spar with ribs, polyester film, at
-    # its model's default numerics (solver_defaults: a 1 ms step)
+    # its model's default numerics (solver_defaults: one Newton solve a step)
     from exuflap.case import resolve
 
     spar = resolve(RunConfig().with_overrides({"wing.file": os.path.join(root, "wings", "rect-ar558-spar-film.toml"),
@@ -79,6 +86,8 @@ def variants(RunConfig, root="."):
         # the earlier default numerics (1 ms step, Newton tolerance 1e-6), for before/after
         "step-1ms-tol1e-6": _replace(d, solver={"step_s": 1e-3, "relative_tolerance": 1e-6}),
         "spar-film": spar,
+        # the spar wing's earlier default numerics (1 ms step, up to 20 regime re-solves a step)
+        "spar-film-1ms": _replace(spar, solver={"step_s": 1e-3, "max_iterations": 20}),
     }
 
 
@@ -199,11 +208,14 @@ def main(argv=None):
                             "step-1ms-tol1e-6,spar-film")
     ap.add_argument("--no-accuracy", action="store_true", help="skip the fine-step accuracy check")
     ap.add_argument("--no-profile", action="store_true")
+    ap.add_argument("--profile-variant", default="default", help="the variant the profile split is taken of")
     ap.add_argument("--reference-step", type=float, default=2.5e-4, help="fine step of the accuracy reference (s)")
     ap.add_argument("--check-steps", default="default,1e-3", help="steps checked against the reference")
     ap.add_argument("--accuracy-variants", default="default",
                     help="variants whose mean load cells are checked against the fine-step reference "
                          "(spar-film: add it with --reference-step 0.0005, its 0.25 ms reference takes ~10 min)")
+    ap.add_argument("--accuracy-cycles", type=float, default=12.0,
+                    help="spar wing: cycles simulated for the accuracy check (mean over cycles 3..N)")
     ap.add_argument("--root", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     args = ap.parse_args(argv)
     sys.path.insert(0, os.path.abspath(args.root))
@@ -240,9 +252,8 @@ def main(argv=None):
             "newton": cfg.solver.newton, "relative_tolerance": cfg.solver.relative_tolerance,
             "machine": machine}), flush=True)
 
-    base = RunConfig()
     if not args.no_profile:
-        cfg = _replace(base, solver={"cycles": args.cycles}, output={"plots": False})
+        cfg = _replace(all_v[args.profile_variant], solver={"cycles": args.cycles}, output={"plots": False})
         clock = _Clock()
         t0 = time.perf_counter()
         cols, per_cycle, clock = run_case(cfg, clock, profile=True)
@@ -255,7 +266,7 @@ def main(argv=None):
         sta = clock.parts.get("states", 0.0)
         exu_t = wall - kern - coup - rec - sta
         print(json.dumps({
-            "benchmark": "rig_cycle_profile", "variant": "default", "solve_wall_s": round(wall, 3),
+            "benchmark": "rig_cycle_profile", "variant": args.profile_variant, "solve_wall_s": round(wall, 3),
             "build_s": round(clock.stamps[0][1] - t0, 3),
             "share_exudyn": round(exu_t / wall, 3), "share_coupling_adapter": round(coup / wall, 3),
             "share_kernel": round(kern / wall, 3), "share_recorder": round(rec / wall, 3),
@@ -271,25 +282,46 @@ def main(argv=None):
         def means(cfg):
             cols, _, _ = run_case(cfg)
             t = cols["time_s"]
-            last = t > t[-1] - cfg.period_s + 1e-9
-            return {k: float(cols[k][last].mean()) for k in ("loadcell_vertical_N", "loadcell_horizontal_N")}
+            T = cfg.period_s
+            if cfg.structure.model != "spar":
+                last = t > t[-1] - T + 1e-9
+                return {k: float(cols[k][last].mean()) for k in KEYS}, None
+            # the limit cycle: every cycle after the first two, and the cycle means' standard error
+            n = int(round(t[-1] / T))
+            per = np.array([[cols[k][(t > c * T + 1e-9) & (t <= (c + 1) * T + 1e-9)].mean() for k in KEYS]
+                            for c in range(2, n)])
+            se = per.std(axis=0, ddof=1) / math.sqrt(len(per))
+            return dict(zip(KEYS, map(float, per.mean(axis=0)))), dict(zip(KEYS, map(float, se)))
         # The reference is tight in both step and Newton tolerance; checked cases keep the
         # default tolerance. Tolerance: 1 % for the default case, 0.5 % for the spar wing (issue 12).
         h_ref = args.reference_step
         for vname in [v for v in args.accuracy_variants.split(",") if v]:
             vbase = all_v[vname]
-            tol = 0.005 if vbase.structure.model == "spar" else 0.01
-            r = means(_replace(vbase, solver={"step_s": h_ref, "relative_tolerance": 1e-6}))
+            spar = vbase.structure.model == "spar"
+            tol = 0.005 if spar else 0.01
+            if spar:
+                vbase = _replace(vbase, solver={"cycles": args.accuracy_cycles})
+            # the reference also re-solves every step whose regimes differ at its solution
+            ref_solver = {"step_s": h_ref, "relative_tolerance": 1e-6}
+            if spar:
+                ref_solver["max_iterations"] = 20
+            r, r_se = means(_replace(vbase, solver=ref_solver))
             for hs in args.check_steps.split(","):
                 h = vbase.solver.step_s if hs == "default" else float(hs)
-                m = means(_replace(vbase, solver={"step_s": h}))
+                m, m_se = means(_replace(vbase, solver={"step_s": h}))
                 rel = {k: abs(m[k] - r[k]) / abs(r[k]) for k in m}
-                print(json.dumps({
+                row = {
                     "benchmark": "rig_cycle_accuracy", "variant": vname, "step_s": h,
                     "reference_step_s": h_ref, "mean": {k: round(v, 5) for k, v in m.items()},
                     "reference_mean": {k: round(v, 5) for k, v in r.items()},
                     "relative_error": {k: round(v, 5) for k, v in rel.items()}, "tolerance": tol,
-                    "ok": all(v <= tol for v in rel.values()), "machine": machine}), flush=True)
+                    "ok": all(v <= tol for v in rel.values()), "machine": machine}
+                if spar:
+                    row.update(cycles=f"3..{int(args.accuracy_cycles)}",
+                               standard_error={k: round(m_se[k], 5) for k in KEYS},
+                               reference_standard_error={k: round(r_se[k], 5) for k in KEYS})
+                print(json.dumps(row), flush=True)
+
 
 if __name__ == "__main__":
     main()

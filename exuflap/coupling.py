@@ -8,9 +8,11 @@ chordwise forces and the LE moment -> two point forces per strip (LE, TE) applie
 ``solver.coupling`` (interface.md):
 - ``implicit``: loads evaluated at every Newton residual of the generalized-alpha / Newmark step
   (``PreNewtonResidual``), so the step converges with the loads. Exudyn computes no load
-  Jacobians; for wing models that declare the ``"modal_aero_jacobian"`` capability (ffrf) the
-  adapter adds the loads' modal mass and damping derivatives to Newton's matrix
-  (``_update_aero_jacobian``), other wings converge without.
+  Jacobians; for wing models that declare the ``"modal_aero_jacobian"`` capability (ffrf, spar)
+  the adapter adds the loads' modal mass and damping derivatives to Newton's matrix
+  (``_update_aero_jacobian``), other wings converge without. MST-Stall's regimes are held
+  through a Newton solve and checked at its solution (a re-solve when they differ, at most
+  ``solver.max_iterations`` solves; with 1, taken once from the second Newton iterate instead).
 - ``explicit``: once per step from the state at the start of the step (a lag of one step).
 - ``iterative``: the paper's scheme (Sec. 3.1): loads held fixed during a Newton solve, then
   recomputed from the converged state, and the step repeated (Exudyn's discontinuous iterations)
@@ -31,6 +33,11 @@ from .aero.stations import per_span, station_matrix
 from .aero_config import aero_inputs_from_config, strip_set_from_config
 from .rig.wings import section_states
 from .rig.wings.base import LOCAL_MODES, MODAL_AERO_JACOBIAN
+
+# Newton iteration after which the implicit coupling takes the strips' regimes from the iterate
+# when no re-solve is allowed (solver.max_iterations = 1): on the spar wing the first correction
+# removes > 99 % of the predictor's residual, the second iterate is within ~1e-3 of the solution
+REGIME_UPDATE_ITERATION = 2
 
 
 class StripCoupling:
@@ -157,6 +164,10 @@ class StripCoupling:
         # converge (the load is discontinuous there). The first solve of a step takes regimes
         # extrapolated from the last accepted steps (or, without two of those, the predictor
         # state's); _post_newton_implicit checks them at the solution.
+        # With solver.max_iterations = 1 there is no re-solve: the regimes are instead taken
+        # once inside the solve, from the iterate after REGIME_UPDATE_ITERATION Newton
+        # iterations (near the solution, so the step carries the regimes of a state within
+        # Newton's last corrections of its own), and held to convergence.
         if (newton_it == 0 and discontinuous_it == 0) or self._hold is None:
             pred = self._predicted_switch() if self.predict_regimes else None
             if pred is None:
@@ -164,6 +175,8 @@ class StripCoupling:
             else:
                 self._hold = pred
                 self.evaluate(mbs, t, hold=pred)
+        elif newton_it == REGIME_UPDATE_ITERATION and self.cfg.solver.max_iterations == 1:
+            self._hold = self.evaluate(mbs, t).switch
         else:
             self.evaluate(mbs, t, hold=self._hold)
 
@@ -176,6 +189,8 @@ class StripCoupling:
         # The re-solve's first residual calls _pre_newton_implicit (newton_it 0, discontinuous_it
         # > 0), which applies the loads of the new regimes: nothing to evaluate here.
         loads = self._last[0]
+        if self.cfg.solver.max_iterations == 1:     # no re-solve (the regimes came from the iterate)
+            return [0.0, -1.0]
         if np.array_equal(strips.regimes_of(loads.switch, self.params, self.options), loads.regime):
             return [0.0, -1.0]
         self._hold = loads.switch

@@ -308,12 +308,14 @@ def test_bad_input_names_the_key(key, value, match):
         film_cfg(**{key: value})
 
 
-def test_solver_default_step_of_the_spar_model():
-    """The spar model wants a 1 ms step (its torsion); a given step wins (exuflap.case.resolve)."""
+def test_solver_defaults_of_the_spar_model():
+    """The spar model wants one Newton solve per step (regimes from the second iterate) at the
+    project's step; a given value wins (exuflap.case.resolve)."""
     from exuflap import case
 
-    assert case.resolve(film_cfg()).solver.step_s == 1e-3
-    assert case.resolve(film_cfg(**{"solver.step_s": 0.00390625})).solver.step_s == 0.00390625
+    s = case.resolve(film_cfg()).solver
+    assert s.max_iterations == 1 and s.step_s == 0.00390625
+    assert case.resolve(film_cfg(**{"solver.max_iterations": 20})).solver.max_iterations == 20
 
 
 @pytest.mark.slow

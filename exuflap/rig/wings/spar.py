@@ -70,10 +70,14 @@ class SparWing(WingModel):
     name = "spar"
     size_keys = ("structure.spar_elements",)
     capabilities = frozenset({MODAL_AERO_JACOBIAN, BATCHED_SECTIONS, LOCAL_MODES})
-    # 1 ms: the film wing's torsion (wind-on ~28 Hz, where MST-Stall's dynamic band drives it)
-    # needs ~35 steps per period; at the project's 1/256 s the pitch-20 mean vertical load cell
-    # is 2.7 % off a 0.5 ms reference, at 1 ms 0.04 % (docs/validation.md section 7)
-    solver_defaults = MappingProxyType({"step_s": 0.001})
+    # One Newton solve per step: MST-Stall's dynamic band drives the film wing's torsion (wind-on
+    # ~28 Hz) into a limit cycle whose twist rate moves strips in and out of the band, so the
+    # regimes of a converged state differ again and again (3.7 solves per step with re-solves
+    # allowed). With max_iterations = 1 the coupling takes the regimes once from the second
+    # Newton iterate; the limit cycle and the multi-cycle mean load cells are those of the
+    # re-solving scheme (docs/validation.md section 7) at a third of its cost, at the project's
+    # 1/256 s step.
+    solver_defaults = MappingProxyType({"max_iterations": 1})
 
     # -- class level ----------------------------------------------------------------------
     @classmethod

@@ -11,36 +11,36 @@ from ...aero.sections import SectionState
 
 
 def cross(a, b):
-    """Row-wise cross product with broadcasting (a few rows: 3-5 x faster than np.cross)."""
+    """Row-wise cross product with broadcasting (a few rows: several x faster than np.cross)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a1 * b2 - a2 * b1
-    out[..., 1] = a2 * b0 - a0 * b2
-    out[..., 2] = a0 * b1 - a1 * b0
-    return out
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
 
 
 def unit(v):
     return v / np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
 
 
+# flat (row-major) positions of the skew-symmetric part of a 3 x 3 matrix, the rotation-vector
+# component each takes and its sign: [[0, -z, y], [z, 0, -x], [-y, x, 0]]
+_SKEW_AT = np.array([1, 2, 3, 5, 6, 7])
+_SKEW_OF = np.array([2, 1, 2, 0, 1, 0])
+_SKEW_SIGN = np.array([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0])
+_DIAG_AT = np.array([0, 4, 8])
+
+
 def rotation_matrices(rv):
-    """(n, 3) rotation vectors -> (n, 3, 3) rotation matrices (Rodrigues)."""
+    """(n, 3) rotation vectors -> (n, 3, 3) rotation matrices (Rodrigues:
+    R = cos th I + (1 - cos th) / th^2 r r^T + sin th / th [r]x)."""
     th2 = np.einsum("ij,ij->i", rv, rv)
     small = th2 < 1e-12
     th = np.sqrt(np.where(small, 1.0, th2))
     a = np.where(small, 1.0 - th2 / 6.0, np.sin(th) / th)
     b = np.where(small, 0.5 - th2 / 24.0, (1.0 - np.cos(th)) / (th * th))
-    x, y, z = rv[:, 0], rv[:, 1], rv[:, 2]
-    R = np.empty((len(rv), 3, 3))
-    R[:, 0, 0] = 1.0 - b * (y * y + z * z)
-    R[:, 1, 1] = 1.0 - b * (x * x + z * z)
-    R[:, 2, 2] = 1.0 - b * (x * x + y * y)
-    bxy, bxz, byz = b * x * y, b * x * z, b * y * z
-    R[:, 0, 1], R[:, 1, 0] = bxy - a * z, bxy + a * z
-    R[:, 0, 2], R[:, 2, 0] = bxz + a * y, bxz - a * y
-    R[:, 1, 2], R[:, 2, 1] = byz - a * x, byz + a * x
+    R = (b[:, None] * rv)[:, :, None] * rv[:, None, :]
+    Rf = R.reshape(len(rv), 9)
+    Rf[:, _DIAG_AT] += (1.0 - b * th2)[:, None]
+    Rf[:, _SKEW_AT] += (a[:, None] * rv)[:, _SKEW_OF] * _SKEW_SIGN
     return R
 
 
