@@ -247,7 +247,8 @@ class SparWing(WingModel):
                           marker_clamp=m0)
         self._ref = np.array([mbs.GetNode(nd)["referenceCoordinates"] for nd in self.nodes], float)
         self._idx = None
-        self._read_last = None
+        self._read_last = self._tip_last = None
+        self._tip_chord = float(chord_at(cfg, L))
         if newton_added_mass is None:
             newton_added_mass = cfg.aero.model != "none"
         if newton_added_mass:
@@ -460,11 +461,16 @@ class SparWing(WingModel):
         return p_le, p_le + c[:, None] * unit(-self.side * (W @ R[:, :, 1]))
 
     def _tip_in_root(self, mbs):
-        P, V, Wg, R, *_ = self._read(mbs, acc=False)
+        state = self._read(mbs, acc=False)
+        last = self._tip_last            # deflection and twist of one output step: one read-out
+        if last is not None and last[0] is state:
+            return last[1]
+        P, V, Wg, R, *_ = state
         p_r, R_r = self.root_frame(mbs)
-        c = float(chord_at(self.cfg, self.half_span))
         ec = -self.side * R[-1][:, 1]
-        return R_r.T @ (P[-1] + 0.5 * c * ec - p_r), R_r.T @ ec
+        out = (R_r.T @ (P[-1] + 0.5 * self._tip_chord * ec - p_r), R_r.T @ ec)
+        self._tip_last = (state, out)
+        return out
 
     def tip_deflection_m(self, mbs) -> float:
         """Normal deflection of the tip section's mid-chord point in the root frame (m)."""
