@@ -48,6 +48,23 @@ def test_rig_cycle_benchmark_lines_and_work_counters():
     assert 2.0 < prof["evaluations_per_step"] < 15.0 and 0.0 <= prof["resolves_per_step"] < 1.0
 
 
+def test_rig_cycle_spar_accuracy_is_a_multi_cycle_mean():
+    """The spar wing's accuracy line (tiny settings: 4 cycles, a 2 ms reference): the mean over
+    cycles 3..N with the standard errors of both runs' cycle means, against the 0.5 % tolerance;
+    the reference re-solves its steps' regimes (not asserted: it is the script's own setting)."""
+    rows = _lines("rig_cycle.py", "--variants", "spar-film", "--repeat", "1", "--cycles", "1.5", "--no-profile",
+                  "--accuracy-variants", "spar-film", "--reference-step", "0.002", "--check-steps", "default",
+                  "--accuracy-cycles", "4")
+    acc = next(r for r in rows if r["benchmark"] == "rig_cycle_accuracy")
+    assert acc["variant"] == "spar-film" and acc["cycles"] == "3..4" and acc["tolerance"] == 0.005
+    assert acc["step_s"] == 0.00390625 and acc["reference_step_s"] == 0.002
+    for k in ("loadcell_vertical_N", "loadcell_horizontal_N"):
+        assert acc["standard_error"][k] > 0.0 and acc["reference_standard_error"][k] > 0.0
+        assert acc["relative_error"][k] == pytest.approx(
+            abs(acc["mean"][k] - acc["reference_mean"][k]) / abs(acc["reference_mean"][k]), rel=1e-3, abs=1e-4)
+    assert acc["mean"]["loadcell_vertical_N"] > 3.0     # the pitch-20 film wing's mean lift
+
+
 def test_coupling_evaluate_benchmark_pieces():
     rows = _lines("coupling_evaluate.py", "--calls", "20", "--repeat", "1")
     pieces = [r["piece"] for r in rows]

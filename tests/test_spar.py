@@ -321,8 +321,8 @@ def test_solver_defaults_of_the_spar_model():
 @pytest.mark.slow
 def test_build_study_roll_wrapped_tube():
     """runs/spar-build-study.toml, its roll-wrapped tube (torsion 76.5 Hz): mean vertical load
-    cell 5.303 N and tip twist range 13.2 deg (docs/validation.md section 7, the study's own
-    numerics) within 1 % / 10 %; the pultruded tube of the wing file twists 44.5 deg there."""
+    cell 5.329 N and tip twist range 12.8 deg (docs/validation.md section 7, the spar model's
+    default numerics) within 1 % / 10 %; the pultruded tube of the wing file twists 46 deg there."""
     from exuflap.sweeps import load_sweep
 
     _, _, _, cases = load_sweep(ROOT / "runs" / "spar-build-study.toml")
@@ -331,8 +331,8 @@ def test_build_study_roll_wrapped_tube():
     c = simulate.run(cfg).columns
     mean = cycle_stats(c["time_s"], c["loadcell_vertical_N"], cfg.period_s, 1.0)[0]
     _, lo, hi = cycle_stats(c["time_s"], c["tip_twist_deg"], cfg.period_s, 1.0)
-    assert mean == pytest.approx(5.303, rel=0.01)
-    assert hi - lo == pytest.approx(13.2, rel=0.1)
+    assert mean == pytest.approx(5.329, rel=0.01)
+    assert hi - lo == pytest.approx(12.8, rel=0.1)
 
 
 def test_tapered_planform_ribs_take_their_local_chord_and_swept_or_curved_edges_are_refused():
