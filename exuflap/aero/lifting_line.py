@@ -74,6 +74,8 @@ class LiftingLineWing:
         self._tol_v = REUSE_TOLERANCE * self.U
         self._diff = np.empty((c.shape[0], 3))
         self._step = None                                               # filter step factors
+        self._weights = None                                            # fixed-k gains per weights
+        self._cp_re, self._cp_im = self.c_prime.real.copy(), self.c_prime.imag.copy()
 
     def influence(self, geometry: induced.StripGeometry) -> induced.Influence:
         """Influence matrices of this geometry (mst-spec 10.8). Those of the geometry they were
@@ -124,6 +126,36 @@ class LiftingLineWing:
         y = np.asarray(lag_state, dtype=float)
         return induced.LinearLag(np.full(shape, 1.0 - c1), c1 * y), c1
 
+    def _harmonic(self, infl, alpha_tot, alpha_dot, weight, shed_fixed):
+        """induced.lifting_line's fixed-k branch for one set of strips (Eq. 10.9), with the
+        weight-dependent gains and right-hand-side parts kept while the weights stay (the held
+        regimes of a Newton solve): the same arithmetic, fewer array operations."""
+        n = self.chord.shape[0]
+        w = np.ones(n) if weight is None else np.asarray(weight, dtype=float)
+        key = w.tobytes()
+        got = self._weights
+        if got is None or got[0] != key:
+            gain = w * (math.pi * self.chord)                       # w pi c (= base / U)
+            gain_cp = gain * self.c_prime
+            got = self._weights = (key, gain, gain_cp, (gain * self.U) * (self.theta_bar + self.alpha0),
+                                   gain_cp * self.U, 1.0 - w)
+        _, gain, gain_cp, rhs_mean, base_cp, one_minus_w = got
+        rhs = rhs_mean if shed_fixed is None else rhs_mean + one_minus_w * shed_fixed
+        mean = infl.solve(gain, rhs)
+        x = alpha_tot - self.theta_bar
+        y = alpha_dot * (1.0 / self.omega)
+        osc = infl.solve(gain_cp, base_cp * (x - 1j * y))
+        ro, io = osc.real, osc.imag
+        gamma = mean + ro
+        p3 = infl.stacked @ np.stack([gamma, ro, io], axis=1)
+        p3 *= 1.0 / self.U
+        alpha_ind = p3[:n, 0]
+        # L[a] = a_mean + (A mean)/U + Re(C' (phasor + (A osc)/U)), C' = F + iG (Eq. 10.9)
+        alpha_lag = (self.theta_bar + (alpha_ind - p3[:n, 1]) + self._cp_re * (x + p3[:n, 1])
+                     - self._cp_im * (p3[:n, 2] - y))
+        return LiftingLineState(alpha_lag, p3[n:2 * n, 0] - alpha_ind, self.U * p3[2 * n:, 0], alpha_ind,
+                                alpha_tot + alpha_ind, None, gamma)
+
     def _step_factors(self, dt, copies):
         """exp(-x) and (1 - exp(-x))/x, x = rate dt, per strip (kept for the last step size)."""
         key = (dt, copies)
@@ -144,6 +176,8 @@ class LiftingLineWing:
         infl = self.influence(geometry)
         copies = 1 if np.ndim(alpha_tot) == 1 else alpha_tot.shape[1]
         c1 = None
+        if self.lag == "fixed-k" and copies == 1 and self.omega > 0.0:
+            return self._harmonic(infl, alpha_tot, alpha_dot, weight, shed_fixed)
         if self.lag == "fixed-k":
             tb = self.theta_bar if copies == 1 else self.theta_bar[:, None]
             lag = induced.HarmonicLag(self.c_prime, self.tau, tb, alpha_dot, self.omega)
