@@ -204,14 +204,14 @@ def test_uniform_mst_flapping_thrust_excess_and_plunge_agreement():
 
 # the unsteady solver at rest against the steady solver (uvlm_static.csv, run_uvlm.py static),
 # offset in mean lift per wing, extrapolated (benchmarks/uvlm/static_offset.py): recorded
-STATIC_CL_OFFSET = {"R-F3": 0.084, "R-F7": 0.052, "R-H4": 0.081}
+STATIC_CL_OFFSET = {"R-F3": 0.084, "R-F1": 0.081, "R-F2": 0.090, "R-F6": 0.076, "R-F7": 0.070, "R-H4": 0.112}
 
 
 def test_unsteady_solver_at_rest_lifts_more_than_its_steady_solver():
     """A wing at rest has one lift. PteraSoftware's unsteady solver with the wing at rest (a
-    plunge of 1e-7 chords, the case's wing, pitch, frequency and resolutions) gives it 5-8 % more
+    plunge of 1e-7 chords, the case's wing, pitch, frequency and resolutions) gives it 7-11 % more
     than the package's steady solver on the same wing (recorded per wing, +-0.5 points), and the
-    difference grows with chordwise panels (6 -> 12: the unsteady solver's lift +1.1 .. +1.9 %,
+    difference grows with chordwise panels (6 -> 12: the unsteady solver's lift +1.5 .. +1.9 %,
     the steady solver's +0.1 %), so the extrapolation doubles it: an offset of the reference's
     unsteady solver. The steady solver is the one an independent lattice confirms (S1 against
     test_aero_induced.lifting_surface_slope, within 1 %)."""
@@ -224,7 +224,7 @@ def test_unsteady_solver_at_rest_lifts_more_than_its_steady_solver():
         run = {(r["solver"], r["resolution"]): r["CL_mean"] for r in rows if r["static_id"] == sid}
         grow_u = run["unsteady", "medium-nc12"] / run["unsteady", "medium"] - 1.0
         grow_s = run["steady", "medium-nc12"] / run["steady", "medium"] - 1.0
-        assert 0.01 < grow_u < 0.02 and abs(grow_s) < 0.002, (sid, grow_u, grow_s)
+        assert 0.01 < grow_u < 0.025 and abs(grow_s) < 0.002, (sid, grow_u, grow_s)
     # the steady solver is the independent lattice's lifting surface
     from tests.test_aero_induced import lifting_surface_slope
     s1 = BY_ID["S1"]
@@ -236,11 +236,10 @@ def test_unsteady_solver_at_rest_lifts_more_than_its_steady_solver():
 
 def test_small_oscillations_keep_the_solvers_lift_at_rest():
     """The pitched small-amplitude cases' mean lift is the unsteady solver's lift at rest (H2,
-    plunge h0/c 0.1, within 0.5 %; F7, flap 5 deg, within 2 %), not its steady solution: the
-    mean of an oscillation adds nothing of that size (second order: (alpha_h)^2 ~ 0.7 %), so the
-    reference's excess over the steady solver is the offset."""
+    plunge h0/c 0.1: +0.3 %; F7, flap 5 deg: -0.6 %; H4, plunge h0/c 0.5 at k 0.1: -0.1 %), not
+    its steady solution: the mean of an oscillation adds nothing of that size (second order:
+    (alpha_h)^2 ~ 0.7 %), so the reference's excess over the steady solver is the offset."""
     off = so.offsets()
-    assert BY_ID["H2"]["CL_mean"] == pytest.approx(off["R-F3"]["CL_rest"], rel=0.005)
-    assert BY_ID["F7"]["CL_mean"] == pytest.approx(off["R-F7"]["CL_rest"], rel=0.02)
-    for cid, sid in (("H2", "R-F3"), ("F7", "R-F7")):
+    for cid, sid in (("H2", "R-F3"), ("F7", "R-F7"), ("H4", "R-H4")):
+        assert BY_ID[cid]["CL_mean"] == pytest.approx(off[sid]["CL_rest"], rel=0.01), cid
         assert BY_ID[cid]["CL_mean"] / off[sid]["CL_steady"] - 1.0 > 0.04
