@@ -308,6 +308,16 @@ def test_bad_input_names_the_key(key, value, match):
         film_cfg(**{key: value})
 
 
+def test_iterative_coupling_needs_its_re_solves():
+    """The spar model's one-solve default would turn the iterative coupling into an explicit
+    one: refused, naming solver.max_iterations; with re-solves allowed it is taken."""
+    from exuflap import case
+
+    with pytest.raises(UserError, match="solver.max_iterations"):
+        case.prepare(film_cfg(**{"solver.coupling": "iterative"}))
+    assert case.prepare(film_cfg(**{"solver.coupling": "iterative", "solver.max_iterations": 20})).solver.max_iterations == 20
+
+
 def test_solver_defaults_of_the_spar_model():
     """The spar model wants one Newton solve per step (regimes from the second iterate) at the
     project's step; a given value wins (exuflap.case.resolve)."""

@@ -84,7 +84,8 @@ class SparWing(WingModel):
     def check_config(cls, cfg) -> None:
         """The spar is the straight line x = 0 of the root frame: planforms whose leading edge is
         that line (rectangles, unswept tapered wings, tables with x_le = 0); the ribs take the
-        local chord. UserError (key ``wing.planform.kind``) otherwise."""
+        local chord. UserError (key ``wing.planform.kind``) otherwise; and the iterative coupling
+        with a single solve a step (key ``solver.max_iterations``)."""
         shape = cfg.wing.shape
         y = np.linspace(0.0, shape.half_span_m, 101)
         if not (shape.has_straight_le and np.all(np.abs(shape.x_le(y)) <= 1e-9 * shape.chord_m)):
@@ -92,6 +93,10 @@ class SparWing(WingModel):
                             f"line of its spar (x_le = 0 along the span); planform kind '{shape.kind}' has another "
                             f"leading edge (rectangular, tapered with tip_le_offset_m = 0, or a table with x_le_m = 0 "
                             f"work; structure.model 'rigid' or 'none' take every planform)", key="wing.planform.kind")
+        if cfg.solver.coupling == "iterative" and cfg.solver.max_iterations < 2:
+            raise UserError("solver.coupling 'iterative' solves every step again with the loads of its converged "
+                            "state and needs solver.max_iterations >= 2; the spar model's default is 1 (one solve "
+                            "a step, for the implicit coupling): set solver.max_iterations", key="solver.max_iterations")
 
     @classmethod
     def wing_mass_kg(cls, cfg) -> float:

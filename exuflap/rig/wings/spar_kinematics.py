@@ -47,18 +47,22 @@ def rotation_matrices(rv):
 def sections(P, V, Wg, R, A, AL, W, side, chord):
     """Section state of strips interpolated by W (rows: strips, columns: nodes) from node
     states; ``side`` and ``chord`` per strip row. Returns the state and (e_c, e_n, e_p, om)."""
-    X = W @ np.hstack([P, V, A, Wg, AL, R[:, :, 1], R[:, :, 2]])
-    pm, vm, am, om, al = X[:, 0:3], X[:, 3:6], X[:, 6:9], X[:, 9:12], X[:, 12:15]
-    e_c = unit(-side * X[:, 15:18])
-    en = X[:, 18:21]
+    n = W.shape[0]
+    X = (W @ np.hstack([P, V, A, Wg, AL, R[:, :, 1], R[:, :, 2]])).reshape(n, 7, 3)
+    pm, vm, am = X[:, 0], X[:, 1], X[:, 2]
+    e_c = unit(-side * X[:, 5])
+    en = X[:, 6]
     e_n = unit(en - np.einsum("ij,ij->i", en, e_c)[:, None] * e_c)
-    rc = chord[:, None] * e_c
-    wr = cross(om, rc)
-    ar = cross(al, rc) + cross(om, wr)
-    e_p = cross(e_n, e_c)
-    st = SectionState(p_le=pm, v_le=vm, a_le=am, e_c=e_c, e_n=e_n,
-                      theta_dot=np.einsum("ij,ij->i", om, e_p), theta_ddot=np.einsum("ij,ij->i", al, e_p),
-                      p_te=pm + rc, v_te=vm + wr, a_te=am + ar)
+    # omega x e_c, alpha x e_c, e_n x e_c in one product
+    C = cross(np.concatenate([X[:, 3:5], e_n[:, None]], 1), e_c[:, None])
+    c = chord[:, None]
+    wr = c * C[:, 0]
+    e_p = C[:, 2]
+    om = X[:, 3]
+    ar = c * C[:, 1] + cross(om, wr)
+    rates = np.einsum("nkj,nj->kn", X[:, 3:5], e_p)
+    st = SectionState(p_le=pm, v_le=vm, a_le=am, e_c=e_c, e_n=e_n, theta_dot=rates[0], theta_ddot=rates[1],
+                      p_te=pm + c * e_c, v_te=vm + wr, a_te=am + ar)
     return st, (e_c, e_n, e_p, om)
 
 
