@@ -207,6 +207,47 @@ def test_tiled_copies_share_the_geometry():
             assert np.allclose(getattr(many, name)[j * m:(j + 1) * m], getattr(one, name), rtol=1e-12, atol=1e-14), name
 
 
+def test_influence_reuse_stays_within_its_tolerance():
+    """mst-spec 10.8: a smooth change of the geometry within the reuse tolerances (both wings
+    turned about the flapping axis and moved as rigid bodies, no point by more than half the
+    tolerance; every velocity changed by half of it) reuses the influence matrices, and the loads
+    stay within 0.5 x REUSE_TOLERANCE of the exact ones (of the peak normal force; 0.29 x here,
+    the legs' turn with the velocity is what moves them: on the coupling's own calls the loads
+    stay within 0.03 x, benchmarks/aero_kernel.py's replay); a change that is not smooth along
+    the span (every point moved at random by half the tolerance) fails the neighbours' test and
+    rebuilds: the loads are then exact."""
+    from exuflap.aero import lifting_line
+    from exuflap.aero.geometry import rot_axis
+    tol = lifting_line.REUSE_TOLERANCE
+    kin, geo, c, w, U = _flapping_state()
+    n = kin.n // 2
+
+    def fresh():
+        return StripSet(c, w, Flow(U, RHO), 5.58, 4.0, 0.3, WIDE, AeroOptions(induced="lifting-line"),
+                        wings=((0, n), (n, 2 * n)))
+
+    d = 0.25 * tol * w.min()
+    turn = d / np.abs(geo.quarter_chord).max()          # rad: no point moves more than d
+    rot = [rot_axis(np.array([1.0, 0.0, 0.0]), s * turn) for s in (1.0, -1.0)]
+
+    def turned(a):
+        return np.concatenate([a[:n] @ rot[0].T, a[n:] @ rot[1].T])
+    smooth = (turned(geo.quarter_chord) + d, turned(geo.e_c), turned(geo.e_n),
+              geo.velocity + 0.5 * tol * U * np.array([0.3, -0.5, 0.8]))
+    rng = np.random.default_rng(5)
+    rough = (geo.quarter_chord + 2.0 * d * rng.uniform(-1, 1, (kin.n, 3)), geo.e_c, geo.e_n, geo.velocity)
+    for (q, e_c, e_n, v), reused in ((smooth, True), (rough, False)):
+        g2 = StripGeometry(q, e_c, e_n, velocity=v)
+        s = fresh()
+        s.loads(kin, geometry=geo)
+        first = s.lifting_line._last[1]
+        got = s.loads(kin, geometry=g2)
+        assert (s.lifting_line._last[1] is first) == reused
+        exact = fresh().loads(kin, geometry=g2)
+        err = np.abs(got.normal_N - exact.normal_N).max() / np.abs(exact.normal_N).max()
+        assert err < (0.5 * tol if reused else 1e-12), (reused, err)
+
+
 def test_option_is_recorded_with_the_results(tmp_path):
     """summary.json's options name the induced-velocity model (interface.md), both values."""
     import json

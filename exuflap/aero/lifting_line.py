@@ -29,6 +29,9 @@ from . import lag as _lag
 #: relative geometry change below which the influence matrices are reused (mst-spec 10.8,
 #: LiftingLineWing.influence): loads within 3e-4 of their peak on the default rig case
 REUSE_TOLERANCE = 1e-2
+#: the same for neighbouring strips' positions and velocities relative to each other (the near
+#: field), which smooth motions of a wing change far less than the absolute ones
+RELATIVE_TOLERANCE = 3e-3
 
 
 class LiftingLineState(NamedTuple):
@@ -73,6 +76,12 @@ class LiftingLineWing:
         self._tol_q = REUSE_TOLERANCE * float(np.min(self.horseshoes.width))
         self._tol_v = REUSE_TOLERANCE * self.U
         self._diff = np.empty((c.shape[0], 3))
+        # neighbouring strips of a wing (the near field: a strip and the legs half a width away)
+        pairs = [(k, k + 1) for a, b in self.horseshoes.chains for k in range(a, b - 1)]
+        self._pair_a = np.array([p[0] for p in pairs], dtype=int)
+        self._pair_b = np.array([p[1] for p in pairs], dtype=int)
+        self._tol_rel_q = RELATIVE_TOLERANCE * float(np.min(self.horseshoes.width))
+        self._tol_rel_v = RELATIVE_TOLERANCE * self.U
         self._step = None                                               # filter step factors
         self._weights = None                                            # fixed-k gains per weights
         self._cp_re, self._cp_im = self.c_prime.real.copy(), self.c_prime.imag.copy()
@@ -81,13 +90,16 @@ class LiftingLineWing:
         """Influence matrices of this geometry (mst-spec 10.8). Those of the geometry they were
         last built for serve while this one stays within ``reuse_tolerance`` of it: every
         quarter-chord point within that fraction of the narrowest strip, every frame vector
-        within that (rad), every velocity within that fraction of U. An entry changes by the
-        relative distance a leg moves (the nearest legs are half a strip away) or the angle
-        it turns (its direction follows the relative flow), so the induced velocities are
-        then within a few times the tolerance of this geometry's, and the loads within
-        0.03 x it of their peak (the default rig case, benchmarks/aero_kernel.py --replay):
-        the Newton iterates of a step mostly stay this close. 0 rebuilds unless the
-        geometry is exactly the same (the aero-Jacobian copies of one state)."""
+        within that (rad), every velocity within that fraction of U; and neighbouring strips'
+        positions and velocities relative to each other within RELATIVE_TOLERANCE. An entry
+        changes by the relative distance a leg moves (the nearest legs are half a strip away,
+        hence the tighter relative test) or the angle it turns (its direction follows the
+        relative flow: a velocity change of the tolerance x U turns the legs by the tolerance
+        (rad) and moves the loads by up to about half the tolerance of their peak, the worst
+        case within the tolerances); on the implicit coupling's calls (the default rig case,
+        benchmarks/aero_kernel.py's replay) the loads stay within 3e-4 of their peak and the
+        Newton iterates of a step mostly stay this close. 0 rebuilds unless the geometry is
+        exactly the same (the aero-Jacobian copies of one state)."""
         last = self._last
         if last is not None and (last[0].same_as(geometry) or self._close(last[0], geometry)):
             return last[1]
@@ -104,7 +116,19 @@ class LiftingLineWing:
                 or np.abs(np.subtract(geo.e_n, ref.e_n, out=d)).max() > tol
                 or np.abs(np.subtract(geo.e_c, ref.e_c, out=d)).max() > tol):
             return False
-        return ref.velocity is None or np.abs(np.subtract(geo.velocity, ref.velocity, out=d)).max() <= self._tol_v
+        if ref.velocity is not None and np.abs(np.subtract(geo.velocity, ref.velocity, out=d)).max() > self._tol_v:
+            return False
+        if self._pair_a.size == 0:
+            return True
+        # the near field follows the strips' positions and velocities relative to their
+        # neighbours: a change that is not smooth along the span moves a strip against its own
+        # legs, where an entry is largest (mst-spec 10.8)
+        a, b = self._pair_a, self._pair_b
+        if np.abs((geo.quarter_chord[b] - geo.quarter_chord[a]) - (ref.quarter_chord[b] - ref.quarter_chord[a])
+                  ).max() > self._tol_rel_q:
+            return False
+        return ref.velocity is None or np.abs((geo.velocity[b] - geo.velocity[a])
+                                              - (ref.velocity[b] - ref.velocity[a])).max() <= self._tol_rel_v
 
     def linear_lag(self, lag_state, copies):
         """The filter lag as L[a] = g a + h at this instant (mst-spec 10.3), and the function of
