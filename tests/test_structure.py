@@ -132,7 +132,7 @@ def test_config_imports_nothing_of_the_rig_and_nothing_imports_the_cli():
     rig or the layers above it; the CLI is a leaf."""
     # config's own parts (its cross-field rules, the planform table's file and geometry) import
     # no more than config may
-    parts = ("exuflap.config_checks", "exuflap.planform_file", "exuflap.planform")
+    parts = ("exuflap.config_checks", "exuflap.config_wing", "exuflap.planform_file", "exuflap.planform")
     for name in ("exuflap.config",) + parts:
         for target, _, line in _imports(name):
             if target.startswith("exuflap."):

@@ -114,6 +114,10 @@ def test_every_model_has_graphics_and_items(model):
             assert ext[0] == pytest.approx(CFG.wing.chord_m) and ext[2] == pytest.approx(CFG.wing.structure.plate.thickness_m)
             span += ext[1]
         assert span == pytest.approx(L)
+    elif model == "ancf":   # the plate elements, drawn by Exudyn as they deform
+        a = CFG.structure.ancf
+        assert len(w.elements) == a.span_elements * a.chord_elements
+        assert all(mbs.GetObject(e)["Vshow"] for e in w.elements)
     else:
         assert len(mbs.GetObject(w.body)["VtriangleMesh"]) == 2 * CFG.structure.span_elements * CFG.structure.chord_elements
 

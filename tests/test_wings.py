@@ -53,7 +53,7 @@ def _root_HT():
     return HT
 
 
-MODELS = ["rigid", "beam", "ffrf"]
+MODELS = ["rigid", "beam", "ffrf", "ancf"]
 
 
 def static_options(model):
@@ -251,7 +251,7 @@ def test_left_wing_is_mirror_image(model):
     assert np.allclose(fa * mir, fb, atol=1e-9)
 
 
-@pytest.mark.parametrize("model", ["beam", "ffrf"])
+@pytest.mark.parametrize("model", ["beam", "ffrf", "ancf"])
 def test_elastic_energy_equals_work_of_static_strip_loads(model):
     """Clapeyron: for small static strip loads U_elastic = 1/2 sum f . (displacement of its point),
     1e-3 rel (linear range; the beam's energy comes from its element strains and curvatures)."""
@@ -272,7 +272,7 @@ def test_elastic_energy_equals_work_of_static_strip_loads(model):
     assert w.elastic_energy(mbs) == pytest.approx(work, rel=1e-3)
 
 
-@pytest.mark.parametrize("model,tol", [("rigid", 1e-9), ("beam", 2e-2), ("ffrf", 1e-4)])
+@pytest.mark.parametrize("model,tol", [("rigid", 1e-9), ("beam", 2e-2), ("ffrf", 1e-4), ("ancf", 1e-4)])
 def test_kinetic_energy_of_rigidly_spinning_wing(model, tol):
     """At t=0 every model moves rigidly with the spinning root body: its kinetic energy equals the
     rigid plate's 1/2 m v_cm^2 + 1/2 w.J.w (rigid exact; ffrf 1e-4: the thin-plate FE mass has no
@@ -290,7 +290,7 @@ def test_kinetic_energy_of_rigidly_spinning_wing(model, tol):
     assert w.elastic_energy(mbs) == pytest.approx(0.0, abs=1e-12)
 
 
-@pytest.mark.parametrize("model,tol", [("rigid", 1e-6), ("beam", 3e-2), ("ffrf", 1e-6)])
+@pytest.mark.parametrize("model,tol", [("rigid", 1e-6), ("beam", 3e-2), ("ffrf", 1e-6), ("ancf", 1e-6)])
 def test_momentum_balance_with_loads_applied_inside_newton(model, tol):
     """Clamped wing, time-varying strip loads set in a PreNewtonResidual user function (the coupling
     route, on the current Newton iterate): at every step the wing's momentum rate sum(m a)
@@ -342,7 +342,7 @@ def test_momentum_balance_with_loads_applied_inside_newton(model, tol):
     assert np.abs(ma - rhs).max() <= tol * scale, np.abs(ma - rhs).max() / scale
 
 
-@pytest.mark.parametrize("model", ["beam", "ffrf"])
+@pytest.mark.parametrize("model", ["beam", "ffrf", "ancf"])
 def test_free_decay_damping_ratio_and_frequency(model):
     """Clamped wing, 5 ms tip-ward load pulse, free decay: logarithmic decrement of the tip
     deflection gives structure.damping_ratio (0.02) within 10 %, the peak spacing the clamped first

@@ -1,0 +1,167 @@
+"""The ANCF plate wing (structure.model = "ancf", exuflap.rig.wings.ancf) against plate theory.
+
+Physics asserted: the clamped Kirchhoff plate's first bending and torsion frequencies (the
+converged values lambda = omega L^2 sqrt(rho t / D) = 3.4225 and 19.801 at L/c = 2.79, nu = 0.3);
+a strip under a pure end moment (nu = 0) curls into the closed-form circle of curvature M/(D c);
+the small-angle torsional stiffness of the twisted plate equals the project's own linear plate
+FE (exuflap.rig.plate_fe) and the plate stiffens as it twists (the trapeze effect); the section
+state read from the edge nodes equals Exudyn's own element positions; the left wing mirrors
+the right one. The rig cases (load cell split, ffrf against ancf) are in tests/test_ancf_rig.py.
+"""
+import math
+
+import exudyn as exu
+import exudyn.itemInterface as ii
+import numpy as np
+import pytest
+
+from exuflap.config import RunConfig
+from exuflap.rig.wings import add_wing, model_class
+
+CFG = RunConfig().with_overrides({"structure.model": "ancf"})
+L, C = CFG.wing.half_span_m, CFG.wing.chord_m
+
+
+def _on_ground(cfg, y=(0.1,), side=1, HT=None):
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    g = mbs.AddObject(ii.ObjectGround())
+    w = add_wing(mbs, cfg, side, g, np.eye(4) if HT is None else HT, list(y), gravity=False)
+    return SC, mbs, w
+
+
+def _static(mbs, steps):
+    ss = exu.SimulationSettings()
+    ss.solution.file.write = False
+    ss.staticSolver.numberOfLoadSteps = steps
+    ss.staticSolver.newton.relativeTolerance = 1e-9
+    ss.staticSolver.newton.absoluteTolerance = 1e-9
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    exu.config.printToConsole = False
+    try:
+        mbs.SolveStatic(ss)
+    finally:
+        exu.config.printToConsole = True
+
+
+def _tip_torque(mbs, w, torque):
+    """A total torque (global) at the tip edge: on the tip nodes, trapezoidal shares."""
+    for i, s in enumerate(_shares(w.nc)):
+        mk = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=w.nodes[w.node_index(i, w.ns)]))
+        mbs.AddLoad(ii.LoadTorqueVector(markerNumber=mk, loadVector=list(s * np.asarray(torque, float))))
+
+
+def test_clamped_frequencies_are_the_kirchhoff_cantilever_plate_values():
+    """Default 10 x 3 mesh, reduced integration: bending 1 and torsion 1 of the clamped uniform
+    plate (L/c = 2.79, nu = 0.3) within 1 % of lambda = 3.4225 and 19.801 (converged Kirchhoff
+    values; measured 0.02 %), labelled as such."""
+    p = CFG.wing.structure.plate
+    assert L / C == pytest.approx(2.79, rel=1e-3) and p.poisson_ratio == 0.3
+    d = p.youngs_modulus_pa * p.thickness_m ** 3 / (12.0 * (1.0 - p.poisson_ratio ** 2))
+    scale = math.sqrt(d / (p.density_kg_m3 * p.thickness_m)) / (2.0 * math.pi * L * L)
+    modes = {m["mode"]: m["hz"] for m in model_class("ancf").clamped_frequencies(CFG, 3)}
+    assert modes["bending 1"] == pytest.approx(3.4225 * scale, rel=0.01)
+    assert modes["torsion 1"] == pytest.approx(19.801 * scale, rel=0.01)
+
+
+@pytest.mark.parametrize("kappa_L,tol", [(math.pi / 2, 1e-4), (math.pi, 5e-4)])
+def test_end_moment_curls_the_strip_into_the_closed_form_circle(kappa_L, tol):
+    """nu = 0, 10 x 2 mesh, pure end moment M about the chord axis: curvature M / (D c), the tip
+    edge at y = sin(kL)/k, z = (1 - cos kL)/k (LE and TE alike); tolerance as a share of L
+    (measured 2.7e-5 at pi/2, 1.8e-4 at pi: geometrically exact, no rotation limit)."""
+    cfg = CFG.with_overrides({"wing.structure.plate.poisson_ratio": 0.0, "structure.ancf.chord_elements": 2})
+    p = cfg.wing.structure.plate
+    d = p.youngs_modulus_pa * p.thickness_m ** 3 / 12.0
+    SC, mbs, w = _on_ground(cfg)
+    kappa = kappa_L / L
+    _tip_torque(mbs, w, [kappa * d * C, 0.0, 0.0])
+    mbs.Assemble()
+    _static(mbs, 4 if kappa_L < 2 else 8)
+    p_le, p_te = w.edge_points(mbs, [L])
+    exact = np.array([0.0, math.sin(kappa_L) / kappa, (1.0 - math.cos(kappa_L)) / kappa])
+    assert np.abs(p_le[0] - exact).max() < tol * L
+    assert np.abs(p_te[0] - exact - [C, 0.0, 0.0]).max() < tol * L
+
+
+def _shares(n):
+    """Trapezoidal shares of an edge total on its n + 1 nodes."""
+    s = np.array([1.0] + [2.0] * (n - 1) + [1.0])
+    return s / s.sum()
+
+
+def _plate_fe_torsional_stiffness(cfg):
+    """Tip twist stiffness (N m / rad) of the linear plate FE (BFS + membrane, 8 x 24, root
+    clamped) under a tip torque about the span axis (moments on the tip nodes' w_x: a rotation
+    theta about +y is w_x = -theta), twist from the tip LE and TE deflections."""
+    import scipy.sparse.linalg as spla
+
+    from exuflap.rig import plate_fe
+
+    w, p = cfg.wing, cfg.wing.structure.plate
+    mesh = plate_fe.PlateMesh(w.chord_m, w.half_span_m, 8, 24)
+    K, _ = plate_fe.assemble(mesh, e=p.youngs_modulus_pa, nu=p.poisson_ratio, t=p.thickness_m, rho=p.density_kg_m3)
+    n = plate_fe.DOF_PER_NODE
+    f = np.zeros(n * mesh.n_nodes)
+    for j, s in enumerate(_shares(mesh.n_chord)):
+        f[n * mesh.node(mesh.n_span, j) + 3] = -s
+    free = np.setdiff1d(np.arange(f.size), plate_fe.root_clamp_dofs(mesh))
+    u = np.zeros_like(f)
+    u[free] = spla.spsolve(K.tocsc()[free][:, free], f[free])
+    le, te = mesh.le_nodes[-1], mesh.te_nodes[-1]
+    return 1.0 / ((u[n * le + 2] - u[n * te + 2]) / w.chord_m)
+
+
+def _ancf_twist_deg(cfg, torque, steps=1):
+    """Tip twist (deg, nose-up) of the ANCF plate under a tip torque about the span axis (+y,
+    nose-up): a dead torque about a fixed axis, on the tip nodes."""
+    SC, mbs, w = _on_ground(cfg, y=[L])
+    _tip_torque(mbs, w, [0.0, torque, 0.0])
+    mbs.Assemble()
+    _static(mbs, steps)
+    return float(w.twist_deg_at(mbs, [L])[0])
+
+
+def test_twisted_plate_small_angle_stiffness_equals_linear_plate_fe_and_stiffens():
+    """Tip torque on the clamped plate (default 10 x 3 mesh): at small twist (0.5 deg) the ANCF
+    plate's stiffness is the linear plate FE's within 1 %; at 15 deg of linear twist the plate
+    twists less (membrane tension of the twisted plate: the trapeze effect; the full curve and
+    a moderate-rotation estimate are in docs/validation.md section 9)."""
+    k_fe = _plate_fe_torsional_stiffness(CFG)
+    small = k_fe * math.radians(0.5)
+    assert small / math.radians(_ancf_twist_deg(CFG, small)) == pytest.approx(k_fe, rel=0.01)
+    assert _ancf_twist_deg(CFG, k_fe * math.radians(15.0), steps=4) < 0.95 * 15.0, "trapeze stiffening"
+
+
+def test_section_state_reads_the_elements_own_positions():
+    """The Hermite rows over the edge nodes give the elements' own positions (Exudyn's
+    GetObjectOutputBody) at the strip points of a deformed wing, 1e-12 m."""
+    SC, mbs, w = _on_ground(CFG, y=np.linspace(0.01, L, 7))
+    rng = np.random.default_rng(2)
+    mbs.Assemble()
+    q = np.asarray(mbs.systemData.GetODE2Coordinates())
+    q = q + 1e-3 * rng.normal(size=q.size)
+    mbs.systemData.SetODE2Coordinates(q)
+    st = w.section_state(mbs)
+    ot = exu.OutputVariableType
+    k = np.clip(np.searchsorted(w.y_nodes, w.strip_y, side="right") - 1, 0, w.ns - 1)
+    eta = 2.0 * (w.strip_y - w.y_nodes[k]) / (w.y_nodes[1] - w.y_nodes[0]) - 1.0
+    for r in range(w.n):
+        le = mbs.GetObjectOutputBody(w.elements[k[r] * w.nc], ot.Position, localPosition=[-1.0, eta[r], 0.0])
+        te = mbs.GetObjectOutputBody(w.elements[k[r] * w.nc + w.nc - 1], ot.Position, localPosition=[1.0, eta[r], 0.0])
+        assert np.allclose(st.p_le[r], le, atol=1e-12) and np.allclose(st.p_te[r], te, atol=1e-12)
+
+
+def test_left_wing_mirrors_the_right_wing():
+    """The same normal loads on both wings: the left wing's LE/TE points are the right wing's
+    mirrored in the root x-z plane (1e-9 m), deflection and twist equal."""
+    out = {}
+    for side in (1, -1):
+        SC, mbs, w = _on_ground(CFG, y=[0.3, L], side=side)
+        w.apply_strip_loads(mbs, np.tile([0.0, 0.0, 0.3], (2, 1)), np.tile([0.0, 0.0, 0.1], (2, 1)))
+        mbs.Assemble()
+        _static(mbs, 1)
+        out[side] = (w.section_state(mbs), w.tip_deflection_m(mbs), w.tip_twist_deg(mbs))
+    (r, dr, tr), (lft, dl, tl) = out[1], out[-1]
+    P = np.array([1.0, -1.0, 1.0])
+    assert np.allclose(lft.p_le, r.p_le * P, atol=1e-9) and np.allclose(lft.p_te, r.p_te * P, atol=1e-9)
+    assert dl == pytest.approx(dr, rel=1e-8) and tl == pytest.approx(tr, rel=1e-8) and dr > 0
