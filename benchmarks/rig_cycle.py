@@ -8,7 +8,9 @@ implicit coupling, ``solver.step_s``) and the variants lifting line (``aero.indu
 iterative coupling, beam wing, half rig, the prescribed rigid analysis (``structure.model =
 'none'``, no Exudyn), the default without the stored states (``output.states = false``) and the
 spar-and-film wing (``spar-film``: wings/rect-ar558-spar-film.toml, ``structure.model = 'spar'``,
-its model's default numerics; ``spar-film-1ms``: its earlier ones, 1 ms and regime re-solves), then
+its model's default numerics; ``spar-film-1ms``: its earlier ones, 1 ms and regime re-solves)
+and the default plate wing as the ANCF plate (``ancf``, its model's 1/1024 s step; not in the
+default list: ``--variants default,ancf``), then
   {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder /
                                              stored-states recorder,
                                              and strip evaluations / regime re-solves per step
@@ -88,6 +90,9 @@ def variants(RunConfig, root="."):
         "spar-film": spar,
         # the spar wing's earlier default numerics (1 ms step, up to 20 regime re-solves a step)
         "spar-film-1ms": _replace(spar, solver={"step_s": 1e-3, "max_iterations": 20}),
+        # the same plate wing as the geometrically nonlinear ANCF plate (issue 13), at its model's
+        # default numerics (solver_defaults: a 1/1024 s step); goal: within 25 x the default
+        "ancf": resolve(RunConfig().with_overrides({"structure.model": "ancf"})),
     }
 
 

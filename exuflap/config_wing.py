@@ -142,7 +142,7 @@ class WingConfig:
 class AncfConfig:
     """The ANCF plate wing (structure.model = "ancf"): ObjectANCFThinPlate mesh and integration."""
 
-    span_elements: int = _f(10, ge=1, le=100, doc="ANCF plate elements along the span (ancf)")
-    chord_elements: int = _f(3, ge=1, le=20, doc="ANCF plate elements along the chord (ancf)")
+    span_elements: int = _f(8, ge=1, le=100, doc="ANCF plate elements along the span (ancf)")
+    chord_elements: int = _f(2, ge=1, le=20, doc="ANCF plate elements along the chord (ancf)")
     integration: str = _f("reduced", choices=("reduced", "full"),
                           doc="reduced: Lobatto 3x3 membrane / Gauss 2x2 bending (no membrane locking); full: Gauss 5x5")

@@ -52,9 +52,9 @@ def _tip_torque(mbs, w, torque):
 
 
 def test_clamped_frequencies_are_the_kirchhoff_cantilever_plate_values():
-    """Default 10 x 3 mesh, reduced integration: bending 1 and torsion 1 of the clamped uniform
+    """Default 8 x 2 mesh, reduced integration: bending 1 and torsion 1 of the clamped uniform
     plate (L/c = 2.79, nu = 0.3) within 1 % of lambda = 3.4225 and 19.801 (converged Kirchhoff
-    values; measured 0.02 %), labelled as such."""
+    values; measured 0.1 %), labelled as such."""
     p = CFG.wing.structure.plate
     assert L / C == pytest.approx(2.79, rel=1e-3) and p.poisson_ratio == 0.3
     d = p.youngs_modulus_pa * p.thickness_m ** 3 / (12.0 * (1.0 - p.poisson_ratio ** 2))
@@ -122,7 +122,7 @@ def _ancf_twist_deg(cfg, torque, steps=1):
 
 
 def test_twisted_plate_small_angle_stiffness_equals_linear_plate_fe_and_stiffens():
-    """Tip torque on the clamped plate (default 10 x 3 mesh): at small twist (0.5 deg) the ANCF
+    """Tip torque on the clamped plate (default 8 x 2 mesh): at small twist (0.5 deg) the ANCF
     plate's stiffness is the linear plate FE's within 1 %; at 15 deg of linear twist the plate
     twists less (membrane tension of the twisted plate: the trapeze effect; the full curve and
     a moderate-rotation estimate are in docs/validation.md section 9)."""
@@ -165,3 +165,16 @@ def test_left_wing_mirrors_the_right_wing():
     P = np.array([1.0, -1.0, 1.0])
     assert np.allclose(lft.p_le, r.p_le * P, atol=1e-9) and np.allclose(lft.p_te, r.p_te * P, atol=1e-9)
     assert dl == pytest.approx(dr, rel=1e-8) and tl == pytest.approx(tr, rel=1e-8) and dr > 0
+
+
+def test_what_the_model_cannot_take_is_a_user_error_naming_the_key():
+    """A non-rectangular planform, an orthotropic plate, needle elements: UserError with the key."""
+    from exuflap.errors import UserError
+
+    cls = model_class("ancf")
+    for over, key in (({"wing.planform.kind": "elliptic"}, "wing.planform.kind"),
+                      ({"wing.structure.plate.shear_modulus_pa": 1e8}, "wing.structure.plate.shear_modulus_pa"),
+                      ({"structure.ancf.span_elements": 100, "structure.ancf.chord_elements": 1}, None)):
+        with pytest.raises(UserError) as e:
+            cls.check_config(CFG.with_overrides(over))
+        assert e.value.key == key or (key is None and e.value.key.startswith("structure.ancf."))

@@ -52,6 +52,8 @@ NODE_COORDS = 9
 # (the system's sparse Jacobian and the element data) is an upper estimate from 10 x 3 .. 20 x 6.
 _BYTES_PER_ELEMENT = 400_000
 MAX_ELEMENT_ASPECT = 20.0
+# the LE tube (ancf_spar.py) is taken once its checks pass
+SPAR_READY = False
 
 
 def hermite(s, h):
@@ -113,6 +115,13 @@ class ANCFWing(WingModel):
     @classmethod
     def check_config(cls, cfg) -> None:
         cls._require_rectangle(cfg, "its plate mesh is a grid of ANCF rectangles")
+        if cfg.wing.structure.plate.shear_modulus_pa is not None:
+            raise UserError("structure.model 'ancf' takes an isotropic plate (its element has no orthotropic law): "
+                            "leave wing.structure.plate.shear_modulus_pa out", key="wing.structure.plate.shear_modulus_pa")
+        if spar_tube(cfg.wing.structure.spar) is not None and not SPAR_READY:
+            raise UserError("structure.model 'ancf' takes a plate wing without a leading-edge tube so far; set "
+                            "wing.structure.spar.outer_diameter_m = 0 or use structure.model 'spar'",
+                            key="wing.structure.spar.outer_diameter_m")
         a = cfg.structure.ancf
         dx, dy = cfg.wing.chord_m / a.chord_elements, cfg.wing.half_span_m / a.span_elements
         ratio = max(dx / dy, dy / dx)
@@ -129,7 +138,7 @@ class ANCFWing(WingModel):
         import exudyn as exu
         import exudyn.itemInterface as ii
 
-        from .base import mount_root
+        from .base import mount_root, quiet_exudyn
         from .modes import clamped_ode2_modes
 
         SC = exu.SystemContainer()
@@ -138,7 +147,12 @@ class ANCFWing(WingModel):
         w = cls(mbs, cfg, 1, mount_root(mbs, g, np.eye(4)), [0.0], gravity=False)
         mbs.Assemble()
         with one_blas_thread():     # a dense eigen-solve of a few hundred coordinates: threads only cost
-            hz, vec = clamped_ode2_modes(mbs, w.clamped_coordinates(mbs), n)
+            if w.spar is None:
+                hz, vec = clamped_ode2_modes(mbs, w.clamped_coordinates(mbs), n)
+            else:   # the spar's ties are constraints: Exudyn's eigen-solve in their null space, clamps included
+                with quiet_exudyn():
+                    hz, vec = mbs.ComputeODE2Eigenvalues(numberOfEigenvalues=n, convert2Frequencies=True)
+                hz = np.asarray(hz)[:n]
         nc = w.nc
         le = mbs.GetNodeODE2Index(w.nodes[w.node_index(0, w.ns)])
         te = mbs.GetNodeODE2Index(w.nodes[w.node_index(nc, w.ns)])
@@ -179,9 +193,6 @@ class ANCFWing(WingModel):
         self._x0 = np.array(self._x0)
         self.thickness_m = t = p.thickness_m
         e, nu = p.youngs_modulus_pa, p.poisson_ratio
-        if p.shear_modulus_pa is not None:
-            raise UserError("structure.model 'ancf' takes an isotropic plate (its element has no orthotropic "
-                            "law): leave wing.structure.plate.shear_modulus_pa out", key="wing.structure.plate.shear_modulus_pa")
         Db = np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]]) / (1.0 - nu * nu)
         Ds, Dk = exu.Matrix3DList(), exu.Matrix3DList()
         Ds.Append(e * t * Db)

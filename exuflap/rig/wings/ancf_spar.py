@@ -1,0 +1,143 @@
+"""The leading-edge spar of the ANCF plate wing: a geometrically exact tube tied to the LE nodes.
+
+A chain of ``ObjectBeamGeometricallyExact`` on ``NodeRigidBodyRotVecLG`` nodes at the plate's
+LE nodes (one element per plate element along the span). The tube's section is the spar
+model's tube part (:func:`exuflap.rig.wings.spar.section_stiffness` without the skin, the same
+:data:`~exuflap.rig.wings.spar.AXIAL_STIFFNESS_FACTOR` on its axial stiffness, so the spar
+model and this wing carry the same tube); its mass is on its axis. Each beam node from the
+second on is tied to its plate LE node by a 6-axis ``ObjectJointGeneric`` (position and the
+frame of the node's slopes: bending and twist of tube and plate edge are one), the root beam
+node is clamped to the root body beside the plate's root nodes. Built by the ANCF wing, which
+adds its read-outs (momentum, energies, root load) to the plate's.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .section import spar_tube
+from .spar import AXIAL_STIFFNESS_FACTOR, SPAR_COLOR
+
+
+class LeadingEdgeSpar:
+    """The tube on the LE of ``wing`` (an :class:`~exuflap.rig.wings.ancf.ANCFWing` being built)."""
+
+    def __init__(self, mbs, wing, spar):
+        import exudyn as exu
+        import exudyn.itemInterface as ii
+        from exudyn import rigidBodyUtilities as rbu
+
+        tube = spar_tube(spar)
+        side, mount = wing.side, wing.mount
+        s_n = wing.y_nodes
+        self.h = h = np.diff(s_n)
+        a_s, i_s = tube.area, tube.second_moment
+        self.R_nr = R_nr = np.column_stack([[0.0, side, 0.0], [-side, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        p_r, R_r = mount.position0, mount.rotation0
+        Rn = R_r @ R_nr
+        rv = list(rbu.RotationMatrix2RotationVector(Rn))
+        om_l = list(Rn.T @ mount.angular_velocity0)
+        self.nodes = []
+        for si in s_n:
+            pt = p_r + R_r @ np.array([0.0, side * si, 0.0])
+            self.nodes.append(mbs.AddNode(ii.NodeRigidBodyRotVecLG(
+                referenceCoordinates=list(pt) + rv, initialVelocities=list(mount.point_velocity0(pt)) + om_l)))
+        e, g = spar.youngs_modulus_pa, spar.shear_modulus_pa
+        self.k6 = k6 = np.array([e * a_s * AXIAL_STIFFNESS_FACTOR, 0.5 * g * a_s, 0.5 * g * a_s, g * 2.0 * i_s,
+                                 e * i_s, e * i_s])
+        self.mass_per_length = ms = spar.density_kg_m3 * a_s
+        geo = exu.BeamSectionGeometry()
+        ro = 0.5 * tube.outer_diameter
+        ang = np.linspace(0.0, 2.0 * math.pi, 13)[:-1]
+        geo.polygonalPoints = exu.Vector2DList([[ro * math.cos(x), ro * math.sin(x)] for x in ang])
+        vis = ii.VObjectBeamGeometricallyExact(sectionGeometry=geo, color=SPAR_COLOR)
+        self.elements = []
+        for k in range(len(h)):
+            sec = exu.BeamSection()
+            sec.stiffnessMatrix = np.diag(k6)
+            sec.massPerLength = ms
+            sec.inertia = spar.density_kg_m3 * np.diag([2.0 * i_s, i_s, i_s])
+            self.elements.append(mbs.AddObject(ii.ObjectBeamGeometricallyExact(
+                nodeNumbers=[self.nodes[k], self.nodes[k + 1]], length=float(h[k]), sectionData=sec,
+                visualization=vis)))
+        self.markers = [mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=nd)) for nd in self.nodes]
+        # the tube's damping: the plate's beta on a co-rotating damper per element (the GE beam
+        # ignores BeamSection.dampingMatrix, exudyn-notes / spar.py)
+        self.dampers = []
+        if wing.beta > 0.0:
+            for k in range(len(h)):
+                D = wing.beta * np.diag([k6[0], 0.0, 0.0, k6[3], k6[4], k6[5]]) / h[k]
+                self.dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
+                    markerNumbers=[self.markers[k], self.markers[k + 1]], stiffness=np.zeros((6, 6)), damping=D)))
+        # ties to the plate's LE nodes: the marker on the plate node turned into the beam node's frame
+        A = wing._node_in_root.T @ R_nr
+        HT = np.eye(4)
+        HT[:3, :3] = A
+        self.ties = []
+        for j in range(1, len(s_n)):
+            m_p = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=wing.nodes[wing.node_index(0, j)], localHT=HT))
+            self.ties.append(mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[self.markers[j], m_p],
+                                                                 constrainedAxes=[1] * 6)))
+        self.clamp_in_root = np.eye(4)
+        self.clamp_in_root[:3, :3] = R_nr
+        m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=mount.body, localHT=mount.local_HT @ self.clamp_in_root))
+        self.clamp_joint = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, self.markers[0]],
+                                                               constrainedAxes=[1] * 6))
+        # the tube's mass lumped at the nodes for the read-outs (exact for the GE beam's linearly
+        # interpolated translations) and its weight
+        self.m_node = np.zeros(len(s_n))
+        self.m_node[:-1] += 0.5 * ms * h
+        self.m_node[1:] += 0.5 * ms * h
+        self.J_node = self.m_node[:, None] * spar.density_kg_m3 * np.array([2.0 * i_s, i_s, i_s])[None] / ms
+        self.mass_kg = float(self.m_node.sum())
+        if wing.gravity:
+            for mk, mi in zip(self.markers, self.m_node):
+                wing.gravity_loads.append(mbs.AddLoad(ii.LoadForceVector(markerNumber=mk,
+                                                                         loadVector=[0.0, 0.0, -mi * wing.g])))
+        self.g = wing.g
+        self.items = {"spar_nodes": list(self.nodes), "spar_elements": list(self.elements),
+                      "spar_ties": list(self.ties), "spar_clamp": self.clamp_joint, "spar_dampers": list(self.dampers)}
+        self._idx = None
+
+    def clamped_coordinates(self, mbs) -> list:
+        i0 = mbs.GetNodeODE2Index(self.nodes[0])
+        return list(range(i0, i0 + 6))
+
+    def _read(self, mbs):
+        """Node positions, velocities, accelerations (global) and rotation matrices, angular
+        velocities (global) from the system's coordinates (RotVecLG nodes)."""
+        import exudyn as exu
+
+        ot = exu.OutputVariableType
+        g = mbs.GetNodeOutput
+        P = np.array([g(n, ot.Position) for n in self.nodes])
+        V = np.array([g(n, ot.Velocity) for n in self.nodes])
+        A = np.array([g(n, ot.Acceleration) for n in self.nodes])
+        R = np.array([np.reshape(g(n, ot.RotationMatrix), (3, 3)) for n in self.nodes])
+        Wl = np.array([g(n, ot.AngularVelocityLocal) for n in self.nodes])
+        return P, V, A, R, Wl
+
+    def momentum_rate(self, mbs) -> np.ndarray:
+        return self.m_node @ self._read(mbs)[2]
+
+    def kinetic_energy(self, mbs) -> float:
+        P, V, A, R, Wl = self._read(mbs)
+        v0, v1 = V[:-1], V[1:]
+        return 0.5 * (self.mass_per_length * float(self.h @ np.sum(v0 * v0 + v0 * v1 + v1 * v1, 1)) / 3.0
+                      + float(np.sum(self.J_node * Wl * Wl)))
+
+    def gravitational_energy(self, mbs) -> float:
+        return float(self.g * (self.m_node @ self._read(mbs)[0][:, 2]))
+
+    def elastic_energy(self, mbs) -> float:
+        import exudyn as exu
+
+        ot = exu.OutputVariableType
+        U = 0.0
+        for e, hk in zip(self.elements, self.h):
+            sv = np.asarray(mbs.GetObjectOutputBody(e, ot.StrainLocal, localPosition=[0.5 * hk, 0, 0]))
+            k = np.asarray(mbs.GetObjectOutputBody(e, ot.CurvatureLocal, localPosition=[0.5 * hk, 0, 0]))
+            eps = np.array([sv[0], sv[5], sv[4], k[0], k[1], k[2]])
+            U += 0.5 * hk * float(eps @ (self.k6 * eps))
+        return float(U)

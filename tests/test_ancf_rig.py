@@ -1,0 +1,61 @@
+"""The ANCF plate wing on the rig: the paper's pitch-20 case against the ffrf wing, the load-cell split.
+
+The same plate wing (wings/rect-ar558.toml, the 6 mm balsa-like plate) as the linear floating
+frame (ffrf: Craig-Bampton modes of the plate FE) and as the geometrically nonlinear ANCF
+plate: the deformation of this case is moderate (tip deflection ~8 % of the span, tip twist
+< 0.2 deg), so the two must agree. Both at the ANCF wing's step (1/1024 s): the comparison is
+of the structure models, not of the steps (the ffrf wing's vertical amplitude at 1/256 s is
+1.6 % above its own at 1/1024 s, docs/validation.md section 9). Half rig (the symmetric
+case: the same loads, half the cost), 2 cycles, the last one evaluated.
+"""
+import numpy as np
+import pytest
+
+from exuflap import simulate
+from exuflap.config import load_run
+from exuflap.results import cycle_stats
+
+STEP = 0.0009765625
+
+
+@pytest.fixture(scope="module")
+def pitch20():
+    out = {}
+    for model in ("ffrf", "ancf"):
+        cfg = load_run("runs/paper-pitch20.toml", {"structure.model": model, "rig.layout": "half", "solver.cycles": 2.0,
+                                                   "solver.step_s": STEP, "output.plots": False, "output.states": False})
+        out[model] = (cfg, simulate.run(cfg).columns)
+    return out
+
+
+def _mean_amp(cfg, cols, key):
+    mean, lo, hi = cycle_stats(cols["time_s"], cols[key], cfg.period_s, 1.0)
+    return mean, 0.5 * (hi - lo)
+
+
+def test_ancf_equals_ffrf_in_the_paper_pitch20_case(pitch20):
+    """Mean load cells within 2 % (measured 0.1-0.2 %), vertical load-cell amplitude within 3 %
+    (measured 1.9 %), tip deflection amplitude within 5 %: moderate deformation, linear modes
+    still right."""
+    (cf, f), (ca, a) = pitch20["ffrf"], pitch20["ancf"]
+    for key in ("loadcell_vertical_N", "loadcell_horizontal_N"):
+        mf, af = _mean_amp(cf, f, key)
+        ma, aa = _mean_amp(ca, a, key)
+        assert ma == pytest.approx(mf, rel=0.02), key
+        if key == "loadcell_vertical_N":
+            assert aa == pytest.approx(af, rel=0.03)
+    _, df = _mean_amp(cf, f, "tip_deflection_m")
+    _, da = _mean_amp(ca, a, "tip_deflection_m")
+    assert da == pytest.approx(df, rel=0.05) and df > 0.05
+
+
+def test_ancf_loadcell_is_aero_plus_inertial(pitch20):
+    """Load cell = aerodynamic + inertial (-T^T M q_tt of the plate, from its own coordinates,
+    and the mechanism's bodies), to the Newton tolerance (solver.relative_tolerance 1e-4 of the
+    residual): 1e-3 of the peak force at every step."""
+    cfg, c = pitch20["ancf"]
+    for lc, aero, inert in (("loadcell_vertical_N", "lift_N", "inertial_vertical_N"),
+                            ("loadcell_horizontal_N", "thrust_N", "inertial_horizontal_N")):
+        resid = c[lc] - c[aero] - c[inert]
+        peak = np.abs(c[lc]).max()
+        assert np.abs(resid[1:]).max() < 1e-3 * peak, f"{lc}: max |lc - aero - inertial| {np.abs(resid).max()}"
