@@ -178,3 +178,22 @@ def test_what_the_model_cannot_take_is_a_user_error_naming_the_key():
         with pytest.raises(UserError) as e:
             cls.check_config(CFG.with_overrides(over))
         assert e.value.key == key or (key is None and e.value.key.startswith("structure.ancf."))
+
+
+def test_leading_edge_tube_tied_to_the_plate_equals_the_plate_fe_with_its_spar():
+    """wings/rect-ar558-spar-plate.toml (6/4 mm carbon tube, 1.5 mm plate skin): the ANCF plate
+    with the tube as GE-beam elements tied to its LE nodes has the clamped frequencies of the
+    linear plate FE with its Hermite LE beam (the ffrf wing's model) within 1 % for the first
+    three modes (measured within 0.5 %; the two share only the tube's EI, GJ and mass, not the
+    discretization), and the built wing's mass is tube + skin."""
+    from exuflap.config import load_run
+
+    cfg = load_run(None, {"wing.file": "wings/rect-ar558-spar-plate.toml", "structure.model": "ancf"})
+    ancf = model_class("ancf").clamped_frequencies(cfg, 3)
+    ffrf = model_class("ffrf").clamped_frequencies(cfg, 3)
+    assert [m["mode"] for m in ancf] == [m["mode"] for m in ffrf] == ["bending 1", "torsion 1", "torsion 2"]
+    for a, f in zip(ancf, ffrf):
+        assert a["hz"] == pytest.approx(f["hz"], rel=0.01), (a, f)
+    SC, mbs, w = _on_ground(cfg)
+    assert w.spar is not None and w.mass_kg == pytest.approx(model_class("ancf").wing_mass_kg(cfg), rel=1e-9)
+    assert w.mass_kg == pytest.approx(0.0382, abs=5e-4)

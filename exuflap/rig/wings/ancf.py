@@ -22,9 +22,17 @@ Loads. Each strip's LE and TE forces are ``LoadForceVector`` on a ``MarkerBodyPo
 the element at that point (unit coordinates, Exudyn's own shape functions: work-equivalent and
 the same points the section state reads).
 
-Solver. The plate's Jacobian is Exudyn's numerical one; modified Newton fails at the project's
-step (1/256 s: exudyn-notes 9.2), full Newton converges in 2-3 iterations: the model's
-``solver_defaults`` ask for it (docs/validation.md section 9 has the measured alternatives).
+Solver. The plate's Jacobian is Exudyn's numerical one (most of the cost). At the project's
+1/256 s modified Newton fails (the plate turns ~3 deg per step and its absolute coordinates'
+membrane forces swing with the rotation) and full Newton needs a fresh Jacobian at every
+iteration; at 1/1024 s modified Newton keeps its Jacobian over several steps: the model's
+``solver_defaults`` step (docs/validation.md section 9 has the measured alternatives). Exudyn
+computes no load Jacobians, so for a skin not much heavier than the air it moves (apparent
+mass rho pi c^2 / 4 per span, Eq. 2) Newton would contract only by the mass ratio per
+iteration: such wings get the spar model's remedy, an ObjectGenericODE2 on the edge nodes whose
+mass and damping matrices carry the apparent mass and circulatory damping (rho pi U c) of every
+strip on its mid-chord normal motion, with ``M q_tt + D q_t`` of the current iterate in its force
+vector (they cancel in every residual; only the iteration matrix gains them).
 
 Mass, momentum and energies use the constant ANCF mass matrix ``M`` (read once from Exudyn):
 ``sum m a = T^T M q_tt`` and ``sum m r = T^T M q`` with ``T`` the rigid translations of the
@@ -52,8 +60,11 @@ NODE_COORDS = 9
 # (the system's sparse Jacobian and the element data) is an upper estimate from 10 x 3 .. 20 x 6.
 _BYTES_PER_ELEMENT = 400_000
 MAX_ELEMENT_ASPECT = 20.0
-# the LE tube (ancf_spar.py) is taken once its checks pass
-SPAR_READY = False
+# The air's apparent mass goes into Newton's matrix for skins lighter than this many times the
+# apparent mass per area (rho pi c / 4): measured, the 1.5 mm skin (1.3 x) does not converge
+# without it (contraction ~0.8 per iteration), the default 6 mm plate (5.2 x) runs 1.5 x slower
+# with it (dense blocks in every Jacobian).
+ADDED_MASS_RATIO = 3.0
 
 
 def hermite(s, h):
@@ -118,10 +129,6 @@ class ANCFWing(WingModel):
         if cfg.wing.structure.plate.shear_modulus_pa is not None:
             raise UserError("structure.model 'ancf' takes an isotropic plate (its element has no orthotropic law): "
                             "leave wing.structure.plate.shear_modulus_pa out", key="wing.structure.plate.shear_modulus_pa")
-        if spar_tube(cfg.wing.structure.spar) is not None and not SPAR_READY:
-            raise UserError("structure.model 'ancf' takes a plate wing without a leading-edge tube so far; set "
-                            "wing.structure.spar.outer_diameter_m = 0 or use structure.model 'spar'",
-                            key="wing.structure.spar.outer_diameter_m")
         a = cfg.structure.ancf
         dx, dy = cfg.wing.chord_m / a.chord_elements, cfg.wing.half_span_m / a.span_elements
         ratio = max(dx / dy, dy / dx)
@@ -144,7 +151,7 @@ class ANCFWing(WingModel):
         SC = exu.SystemContainer()
         mbs = SC.AddSystem()
         g = mbs.AddObject(ii.ObjectGround())
-        w = cls(mbs, cfg, 1, mount_root(mbs, g, np.eye(4)), [0.0], gravity=False)
+        w = cls(mbs, cfg, 1, mount_root(mbs, g, np.eye(4)), [0.0], gravity=False, newton_added_mass=False)
         mbs.Assemble()
         with one_blas_thread():     # a dense eigen-solve of a few hundred coordinates: threads only cost
             if w.spar is None:
@@ -164,7 +171,7 @@ class ANCFWing(WingModel):
         return mode_list(hz, meas)
 
     # -- construction ---------------------------------------------------------------------
-    def __init__(self, mbs, cfg, side, mount, strip_y, *, gravity=True, spar=True):
+    def __init__(self, mbs, cfg, side, mount, strip_y, *, gravity=True, spar=True, newton_added_mass=None):
         super().__init__(mbs, cfg, side, mount, strip_y, gravity=gravity)
         import exudyn as exu
         import exudyn.itemInterface as ii
@@ -251,6 +258,24 @@ class ANCFWing(WingModel):
         self._mbs = mbs
         self._idx = None
         self._edge_rows_last = None
+        # Newton's matrix: the air's apparent mass and circulatory damping (module docstring), for
+        # skins not much heavier than the air they move
+        rho, c_s = cfg.flow.density_kg_m3, self.strip_chord
+        if newton_added_mass is None:
+            newton_added_mass = (cfg.aero.model != "none" and p.density_kg_m3 * t
+                                 < ADDED_MASS_RATIO * rho * math.pi * float(np.max(c_s)) / 4.0)
+        self.load_object = None
+        if newton_added_mass:
+            nd = NODE_COORDS * 2 * (ns + 1)
+            z = np.zeros((nd, nd))
+            self.load_object = mbs.AddObject(ii.ObjectGenericODE2(
+                nodeNumbers=self.le_nodes + self.te_nodes, massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
+                forceVector=np.zeros(nd)))
+            self.items["load_object"] = self.load_object
+            width = _strip_widths(self.strip_y, L)
+            self._ma = rho * math.pi * c_s * c_s / 4.0 * width
+            self._da = rho * math.pi * cfg.flow.speed_m_s * c_s * width
+            self._Ma = self._Da = self._en_set = self._obj_idx = None
 
     def node_index(self, i: int, j: int) -> int:
         """Index in ``nodes`` of grid node ``i`` (chord, 0 = LE) and ``j`` (span, 0 = root)."""
@@ -315,6 +340,42 @@ class ANCFWing(WingModel):
         f = np.concatenate([f_le, f_te])
         for ld, v in zip(self.loads, f.tolist()):
             mbs.SetLoadParameter(ld, "loadVector", v)
+        if self.load_object is not None:
+            self._added_mass_terms(mbs)
+
+    # -- Newton's matrix: the air's apparent mass and damping ----------------------------------
+    def _added_mass_terms(self, mbs):
+        """M q_tt + D q_t of the added matrices into the load object's force vector (they cancel
+        in the residual: only the iteration matrix gains them); the matrices are rebuilt when a
+        strip's normal has turned more than ~5 deg since they were built."""
+        q, qt, qtt = self._edges(mbs)
+        nn2 = 2 * (self.ns + 1)
+        d = self._W @ (q[nn2:] - q[:nn2])           # TE - LE of the strips
+        tan = self._D @ (q[:nn2] + q[nn2:])
+        e_n = row_cross(d, tan) * self.side
+        e_n /= np.linalg.norm(e_n, axis=1)[:, None]
+        if self._en_set is None or np.min(np.einsum("ij,ij->i", e_n, self._en_set)) < 0.996:
+            self._set_added_matrices(mbs, e_n)
+        sd = mbs.systemData
+        qt_o = np.asarray(sd.GetODE2Coordinates_t())[self._obj_idx]
+        qtt_o = np.asarray(sd.GetODE2Coordinates_tt())[self._obj_idx]
+        mbs.SetObjectParameter(self.load_object, "forceVector", self._Ma @ qtt_o + self._Da @ qt_o)
+
+    def _set_added_matrices(self, mbs, e_n):
+        """Apparent mass rho pi c^2/4 and damping rho pi U c per strip width on the normal motion
+        of the strip's mid-chord point, in the load object's coordinates (LE nodes, TE nodes)."""
+        if self._obj_idx is None:
+            self._obj_idx = np.array([mbs.GetNodeODE2Index(nd) + k for nd in self.le_nodes + self.te_nodes
+                                      for k in range(NODE_COORDS)])
+        nn = self.ns + 1
+        G = np.zeros((self.n, 2 * nn, NODE_COORDS))
+        for edge in (0, 1):
+            G[:, edge * nn:(edge + 1) * nn, 0:3] += 0.5 * self._W[:, :nn, None] * e_n[:, None, :]
+            G[:, edge * nn:(edge + 1) * nn, 6:9] += 0.5 * self._W[:, nn:, None] * e_n[:, None, :]
+        G = G.reshape(self.n, -1)
+        self._Ma, self._Da, self._en_set = (G.T * self._ma) @ G, (G.T * self._da) @ G, e_n.copy()
+        mbs.SetObjectParameter(self.load_object, "massMatrix", self._Ma)
+        mbs.SetObjectParameter(self.load_object, "dampingMatrix", self._Da)
 
     # -- read-outs --------------------------------------------------------------------------
     def edge_points(self, mbs, y_m=None):
@@ -417,6 +478,15 @@ class ANCFWing(WingModel):
         return f_tot, m_tot
 
 
+def _strip_widths(strip_y, L):
+    """Widths of the strips around their stations (midpoints between neighbours, 0 and L)."""
+    order = np.argsort(strip_y)
+    ys = np.asarray(strip_y, float)[order]
+    width = np.empty(len(ys))
+    width[order] = np.diff(np.concatenate([[0.0], 0.5 * (ys[1:] + ys[:-1]), [L]]))
+    return width
+
+
 def _voigt(v):
     """Exudyn's local strain / curvature output -> (xx, yy, 2 xy) Voigt vector."""
     a = np.asarray(v, float).reshape(-1)
@@ -443,7 +513,8 @@ def plate_mass_matrix(wing, structure) -> np.ndarray:
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     g = mbs.AddObject(ii.ObjectGround())
-    w = ANCFWing(mbs, cfg, 1, mount_root(mbs, g, np.eye(4)), [0.0], gravity=False, spar=False)
+    w = ANCFWing(mbs, cfg, 1, mount_root(mbs, g, np.eye(4)), [0.0], gravity=False, spar=False,
+                 newton_added_mass=False)
     mbs.Assemble()
     with quiet_exudyn():
         M = np.asarray(mbs.ComputeLinearizedSystem()[0])
