@@ -123,6 +123,8 @@ class SolverConfig:
     integrator: str = _f("generalized-alpha", choices=("generalized-alpha", "newmark"))
     spectral_radius: float = _f(0.7, ge=0.0, le=1.0)
     newton: str = _f("modified", choices=("modified", "full"))
+    jacobian_iterations: int = _f(8, ge=1, le=100, doc="modified Newton: iterations on one Jacobian before a fresh one (Exudyn's maxModifiedNewtonIterations)")
+    jacobian_contractivity: float = _f(0.5, gt=0.0, lt=1.0, doc="modified Newton: a fresh Jacobian when an iteration shrinks the residual by less (Exudyn's modifiedNewtonContractivity)")
     relative_tolerance: float = _f(1.0e-4, gt=0.0, lt=1.0)
     iteration_tolerance: float = _f(1.0e-4, gt=0.0, doc="iterative coupling: elastic-deformation change")
     max_iterations: int = _f(20, ge=1)

@@ -11,20 +11,28 @@ case: the same loads, half the cost), 2 cycles, the last one evaluated.
 import numpy as np
 import pytest
 
+from pathlib import Path
+
 from exuflap import simulate
-from exuflap.config import load_run
 from exuflap.results import cycle_stats
+from exuflap.sweeps import load_sweep
+
+RUNS = Path(__file__).resolve().parents[1] / "runs"
 
 STEP = 0.0009765625
 
 
 @pytest.fixture(scope="module")
 def pitch20():
+    """The default plate's two cases of runs/ancf-reference-sweep.toml (E 2.8 GPa, ffrf and
+    ancf): the sweep file's first row of docs/validation.md section 9's table (a)."""
+    _, _, flat, cases = load_sweep(RUNS / "ancf-reference-sweep.toml")
+    assert len(cases) == 6 and flat["structure.model"] == ["ffrf", "ancf"]
     out = {}
-    for model in ("ffrf", "ancf"):
-        cfg = load_run("runs/paper-pitch20.toml", {"structure.model": model, "rig.layout": "half", "solver.cycles": 2.0,
-                                                   "solver.step_s": STEP, "output.plots": False, "output.states": False})
-        out[model] = (cfg, simulate.run(cfg).columns)
+    for over, cfg in cases:
+        if over["wing.structure.plate.youngs_modulus_pa"] == 2.8e9:
+            assert cfg.solver.step_s == STEP and cfg.rig.layout == "half" and cfg.motion.pitch_deg == 20.0
+            out[over["structure.model"]] = (cfg, simulate.run(cfg).columns)
     return out
 
 

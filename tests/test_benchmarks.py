@@ -111,3 +111,12 @@ def test_reliability_times_benchmark_lines():
     assert sch["exit_code"] == 2 and "HTTP server" in sch["message"] and not sch["traceback"]
     orph = next(r for r in rows if r["measure"] == "orphans")
     assert orph["all_ended"] and orph["processes_left"] == 0
+
+
+def test_ancf_trapeze_benchmark():
+    """benchmarks/ancf_trapeze.py on a coarse mesh, two torques: the plate stiffens (secant
+    stiffness above the linear plate FE's, more at the larger torque), as its estimate does."""
+    rows = _lines("ancf_trapeze.py", "--mesh", "6x2", "--angles", "5,30")
+    assert [r["linear_deg"] for r in rows] == [5.0, 30.0]
+    assert 1.0 < rows[0]["secant_ratio_ancf"] < rows[1]["secant_ratio_ancf"]
+    assert 1.0 < rows[0]["secant_ratio_estimate"] < rows[1]["secant_ratio_estimate"]

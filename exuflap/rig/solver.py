@@ -66,6 +66,8 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
         ti.generalizedAlpha.newmarkBeta = 0.25 * (1.0 + al) ** 2
     ti.generalizedAlpha.computeInitialAccelerations = True
     ti.newton.useModifiedNewton = s.newton == "modified"
+    ti.newton.maxModifiedNewtonIterations = s.jacobian_iterations
+    ti.newton.modifiedNewtonContractivity = s.jacobian_contractivity
     ti.newton.relativeTolerance = s.relative_tolerance
     ti.newton.absoluteTolerance = s.relative_tolerance   # a zero initial residual (no gravity, no aero) is round-off only
     ti.adaptiveStep = False
