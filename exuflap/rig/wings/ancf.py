@@ -115,10 +115,11 @@ class ANCFWing(WingModel):
     # converges but needs a numerical plate Jacobian (~90 % of the time) at every iteration;
     # four times the steps with the Jacobian kept over several steps cost ~5x less
     # (docs/validation.md section 9, measured table).
-    # and modified Newton kept on one Jacobian for up to 20 iterations while each shrinks the
-    # residual by 0.9 or better (Exudyn: 8 and 0.5): 0.44 instead of 0.80 Jacobians per step, a
-    # quarter less wall time, the same load cells (to 1e-4)
-    solver_defaults = MappingProxyType({"step_s": 0.0009765625, "jacobian_iterations": 20, "jacobian_contractivity": 0.9})
+    # (solver.jacobian_iterations = 20, solver.jacobian_contractivity = 0.9 keep the Jacobian
+    # longer: 0.44 instead of 0.80 Jacobians per step, a quarter less wall time, but Newton then
+    # stops farther from the solution: load cell = aero + inertial to 6e-3 of the peak instead
+    # of 1e-3; not the default)
+    solver_defaults = MappingProxyType({"step_s": 0.0009765625})
 
     # -- class level ----------------------------------------------------------------------
     @classmethod
