@@ -442,8 +442,10 @@ class ANCFWing(WingModel):
         return e
 
     def elastic_energy(self, mbs) -> float:
-        """Membrane and bending energy of the plate: 1/2 (eps D_eps eps + kappa D_kappa kappa)
-        at the elements' 3 x 3 Gauss points (+ the spar's)."""
+        """Membrane and bending energy of the plate, 1/2 (eps D_eps eps + kappa D_kappa kappa), at
+        the element's own integration points (reduced: membrane Lobatto 3 x 3, bending Gauss
+        2 x 2; full: Gauss 5 x 5 for both), so it is the energy the element's forces derive from
+        (+ the spar's)."""
         import exudyn as exu
 
         ot = exu.OutputVariableType
@@ -451,16 +453,19 @@ class ANCFWing(WingModel):
         nu, t, e = p.poisson_ratio, p.thickness_m, p.youngs_modulus_pa
         Db = np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]]) / (1.0 - nu * nu)
         Ds, Dk = e * t * Db, e * t ** 3 / 12.0 * Db
-        xg, wg = np.polynomial.legendre.leggauss(3)
+        if self.cfg.structure.ancf.integration == "reduced":
+            rule_m = (np.array([-1.0, 0.0, 1.0]), np.array([1.0, 4.0, 1.0]) / 3.0)
+            rule_b = (np.array([-1.0, 1.0]) / math.sqrt(3.0), np.array([1.0, 1.0]))
+        else:
+            rule_m = rule_b = np.polynomial.legendre.leggauss(5)
         area = (self.chord / self.nc) * (self.half_span / self.ns) / 4.0
         U = 0.0
         for el in self.elements:
-            for a, wa in zip(xg, wg):
-                for b, wb in zip(xg, wg):
-                    lp = [float(a), float(b), 0.0]
-                    es = _voigt(mbs.GetObjectOutputBody(el, ot.StrainLocal, localPosition=lp))
-                    ks = _voigt(mbs.GetObjectOutputBody(el, ot.CurvatureLocal, localPosition=lp))
-                    U += 0.5 * wa * wb * area * float(es @ Ds @ es + ks @ Dk @ ks)
+            for out, D, (xg, wg) in ((ot.StrainLocal, Ds, rule_m), (ot.CurvatureLocal, Dk, rule_b)):
+                for a, wa in zip(xg, wg):
+                    for b, wb in zip(xg, wg):
+                        v = _voigt(mbs.GetObjectOutputBody(el, out, localPosition=[float(a), float(b), 0.0]))
+                        U += 0.5 * wa * wb * area * float(v @ D @ v)
         if self.spar is not None:
             U += self.spar.elastic_energy(mbs)
         return U
