@@ -2,8 +2,8 @@
 
 A chain of ``ObjectBeamGeometricallyExact`` on ``NodeRigidBodyRotVecLG`` nodes at the plate's
 LE nodes (one element per plate element along the span). The tube's section is the spar
-model's tube part (:func:`exuflap.rig.wings.spar.section_stiffness` without the skin, the same
-:data:`~exuflap.rig.wings.spar.AXIAL_STIFFNESS_FACTOR` on its axial stiffness, so the spar
+model's tube part (:func:`exuflap.rig.wings.spar_section.section_stiffness` without the skin, the same
+:data:`~exuflap.rig.wings.spar_section.AXIAL_STIFFNESS_FACTOR` on its axial stiffness, so the spar
 model and this wing carry the same tube); its mass is on its axis. Each beam node from the
 second on is tied to its plate LE node by a 6-axis ``ObjectJointGeneric`` (position and the
 frame of the node's slopes: bending and twist of tube and plate edge are one), the root beam
@@ -17,7 +17,8 @@ import math
 import numpy as np
 
 from .section import spar_tube
-from .spar import AXIAL_STIFFNESS_FACTOR, SPAR_COLOR
+from .spar import SPAR_COLOR
+from .spar_section import AXIAL_STIFFNESS_FACTOR
 
 
 class LeadingEdgeSpar:
