@@ -47,7 +47,7 @@ _EPILOGS = {
            "  exuflap run            # the built-in default case, into out/default",
     "sweep": "example:\n  exuflap sweep runs/example-sweep.toml --jobs 2\n"
              "  exuflap sweep runs/example-sweep.toml --scheduler tcp://127.0.0.1:8786",
-    "info": "example:\n  exuflap info wings/rect-ar558.toml --json\n  exuflap info runs/paper-rect.toml --set wing.chord_m=0.2",
+    "info": "example:\n  exuflap info wings/rect-ar558.toml --json\n  exuflap info --set structure.model=ancf   # the default case's wing as another model\n  exuflap info runs/paper-rect.toml --set wing.chord_m=0.2",
     "identify": "example:\n  exuflap identify static.csv --wing wings/rect-ar558.toml --write wings/fitted.toml",
     "plot": "example:\n  exuflap plot out/default",
     "compare": "example:\n  exuflap compare out/default measured.csv --out out/default/compare.json\n"
@@ -94,7 +94,8 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("--quiet", action="store_true", help="no progress bar")
 
     q = add("info", "derived data of a wing or run file: area, AR, mass, frequencies, mechanism")
-    q.add_argument("file", metavar="WING_OR_RUN_FILE")
+    q.add_argument("file", metavar="WING_OR_RUN_FILE", nargs="?", default=None,
+                   help="no file: the built-in default case (as 'exuflap run' and exuflap.info())")
     sets(q)
     q.add_argument("--json", action="store_true", help="one JSON object instead of a table")
 

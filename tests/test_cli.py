@@ -184,3 +184,17 @@ def test_plot_redraws_run_and_sweep(tmp_path, monkeypatch, capsys):
     (tmp_path / "sw" / "sweep.png").unlink()
     assert exuflap.plot("sw") == [Path("sw") / "sweep.png"]   # Python API, same name
     assert (tmp_path / "sw" / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_info_without_a_file_is_the_default_case(capsys):
+    """`exuflap info` with no file describes the built-in default case, as `exuflap run` runs it
+    and `exuflap.info()` returns it: the paper's AR 5.58 wing and the ffrf plate's first bending
+    mode (docs/validation.md section 2: 14.19 Hz)."""
+    import exuflap
+
+    d = _info_json([], capsys)
+    assert d["source"] == "built-in default case" and d["file"] is None
+    assert d["aspect_ratio"] == pytest.approx(5.58, rel=1e-9)
+    assert d["frequencies_hz"][0]["mode"] == "bending 1"
+    assert d["frequencies_hz"][0]["hz"] == pytest.approx(14.19, abs=0.01)
+    assert d["frequencies_hz"] == exuflap.info()["frequencies_hz"]
