@@ -50,33 +50,13 @@ def main(argv=None):
                           "linear_stiffness_Nm_per_rad": round(K, 4)}), flush=True)
 
 
-def _shares(n):
-    import numpy as np
-
-    s = np.array([1.0] + [2.0] * (n - 1) + [1.0])
-    return s / s.sum()
-
-
 def plate_fe_stiffness(cfg):
-    """Tip torque / tip twist (N m / rad) of the linear plate FE (8 x 24, root clamped): moments
-    on the tip nodes' w_x (a rotation theta about +y is w_x = -theta), trapezoidal shares."""
-    import numpy as np
-    import scipy.sparse.linalg as spla
-
+    """Tip torque / tip twist (N m / rad) of the linear plate FE (8 x 24, root clamped)."""
     from exuflap.rig import plate_fe
 
     w, p = cfg.wing, cfg.wing.structure.plate
-    mesh = plate_fe.PlateMesh(w.chord_m, w.half_span_m, 8, 24)
-    K, _ = plate_fe.assemble(mesh, e=p.youngs_modulus_pa, nu=p.poisson_ratio, t=p.thickness_m, rho=p.density_kg_m3)
-    n = plate_fe.DOF_PER_NODE
-    f = np.zeros(n * mesh.n_nodes)
-    for j, s in enumerate(_shares(mesh.n_chord)):
-        f[n * mesh.node(mesh.n_span, j) + 3] = -s
-    free = np.setdiff1d(np.arange(f.size), plate_fe.root_clamp_dofs(mesh))
-    u = np.zeros_like(f)
-    u[free] = spla.spsolve(K.tocsc()[free][:, free], f[free])
-    le, te = mesh.le_nodes[-1], mesh.te_nodes[-1]
-    return 1.0 / ((u[n * le + 2] - u[n * te + 2]) / w.chord_m)
+    return plate_fe.tip_torsional_stiffness(plate_fe.PlateMesh(w.chord_m, w.half_span_m, 8, 24), e=p.youngs_modulus_pa,
+                                            nu=p.poisson_ratio, t=p.thickness_m, rho=p.density_kg_m3)
 
 
 def ancf_twist_deg(cfg, torque, steps):
@@ -85,6 +65,7 @@ def ancf_twist_deg(cfg, torque, steps):
     import exudyn.itemInterface as ii
     import numpy as np
 
+    from exuflap.rig import plate_fe
     from exuflap.rig.wings import add_wing
 
     SC = exu.SystemContainer()
@@ -92,7 +73,7 @@ def ancf_twist_deg(cfg, torque, steps):
     g = mbs.AddObject(ii.ObjectGround())
     L = cfg.wing.half_span_m
     w = add_wing(mbs, cfg, 1, g, np.eye(4), [L], gravity=False)
-    for i, s in enumerate(_shares(w.nc)):
+    for i, s in enumerate(plate_fe.edge_shares(w.nc)):
         mk = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=w.nodes[w.node_index(i, w.ns)]))
         mbs.AddLoad(ii.LoadTorqueVector(markerNumber=mk, loadVector=[0.0, s * torque, 0.0]))
     mbs.Assemble()

@@ -17,6 +17,7 @@ import pytest
 
 from exuflap.config import RunConfig
 from exuflap.rig.wings import add_wing, model_class
+from exuflap.rig.plate_fe import edge_shares
 
 CFG = RunConfig().with_overrides({"structure.model": "ancf"})
 L, C = CFG.wing.half_span_m, CFG.wing.chord_m
@@ -46,7 +47,7 @@ def _static(mbs, steps):
 
 def _tip_torque(mbs, w, torque):
     """A total torque (global) at the tip edge: on the tip nodes, trapezoidal shares."""
-    for i, s in enumerate(_shares(w.nc)):
+    for i, s in enumerate(edge_shares(w.nc)):
         mk = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=w.nodes[w.node_index(i, w.ns)]))
         mbs.AddLoad(ii.LoadTorqueVector(markerNumber=mk, loadVector=list(s * np.asarray(torque, float))))
 
@@ -83,32 +84,13 @@ def test_end_moment_curls_the_strip_into_the_closed_form_circle(kappa_L, tol):
     assert np.abs(p_te[0] - exact - [C, 0.0, 0.0]).max() < tol * L
 
 
-def _shares(n):
-    """Trapezoidal shares of an edge total on its n + 1 nodes."""
-    s = np.array([1.0] + [2.0] * (n - 1) + [1.0])
-    return s / s.sum()
-
-
 def _plate_fe_torsional_stiffness(cfg):
-    """Tip twist stiffness (N m / rad) of the linear plate FE (BFS + membrane, 8 x 24, root
-    clamped) under a tip torque about the span axis (moments on the tip nodes' w_x: a rotation
-    theta about +y is w_x = -theta), twist from the tip LE and TE deflections."""
-    import scipy.sparse.linalg as spla
-
+    """Tip twist stiffness (N m / rad) of the project's linear plate FE (8 x 24, root clamped)."""
     from exuflap.rig import plate_fe
 
     w, p = cfg.wing, cfg.wing.structure.plate
-    mesh = plate_fe.PlateMesh(w.chord_m, w.half_span_m, 8, 24)
-    K, _ = plate_fe.assemble(mesh, e=p.youngs_modulus_pa, nu=p.poisson_ratio, t=p.thickness_m, rho=p.density_kg_m3)
-    n = plate_fe.DOF_PER_NODE
-    f = np.zeros(n * mesh.n_nodes)
-    for j, s in enumerate(_shares(mesh.n_chord)):
-        f[n * mesh.node(mesh.n_span, j) + 3] = -s
-    free = np.setdiff1d(np.arange(f.size), plate_fe.root_clamp_dofs(mesh))
-    u = np.zeros_like(f)
-    u[free] = spla.spsolve(K.tocsc()[free][:, free], f[free])
-    le, te = mesh.le_nodes[-1], mesh.te_nodes[-1]
-    return 1.0 / ((u[n * le + 2] - u[n * te + 2]) / w.chord_m)
+    return plate_fe.tip_torsional_stiffness(plate_fe.PlateMesh(w.chord_m, w.half_span_m, 8, 24), e=p.youngs_modulus_pa,
+                                            nu=p.poisson_ratio, t=p.thickness_m, rho=p.density_kg_m3)
 
 
 def _ancf_twist_deg(cfg, torque, steps=1):

@@ -328,3 +328,28 @@ def clamped_eigen(K, M, fixed_dofs, n: int):
 def root_clamp_dofs(mesh: PlateMesh) -> np.ndarray:
     """All six DOFs of the root nodes (uncondensed model): the clamped root edge."""
     return (mesh.root_nodes[:, None] * DOF_PER_NODE + np.arange(DOF_PER_NODE)[None, :]).ravel()
+
+
+def edge_shares(n: int) -> np.ndarray:
+    """Trapezoidal shares of an edge total on the edge's n + 1 nodes (they sum to 1)."""
+    s = np.array([1.0] + [2.0] * (n - 1) + [1.0])
+    return s / s.sum()
+
+
+def tip_torsional_stiffness(mesh: PlateMesh, *, e: float, nu: float, t: float, rho: float) -> float:
+    """Tip torque / tip twist (N m / rad) of the root-clamped linear plate (BFS + membrane):
+    a unit torque about the span axis as moments on the tip nodes' w_x in trapezoidal shares (a
+    rotation theta about +y is w_x = -theta), the twist from the tip LE and TE deflections.
+    The small-angle reference of the ANCF plate's torsion (trapeze stiffening, issue 13)."""
+    import scipy.sparse.linalg as spla
+
+    K, _ = assemble(mesh, e=e, nu=nu, t=t, rho=rho)
+    n = DOF_PER_NODE
+    f = np.zeros(n * mesh.n_nodes)
+    for j, s in enumerate(edge_shares(mesh.n_chord)):
+        f[n * mesh.node(mesh.n_span, j) + 3] = -s
+    free = np.setdiff1d(np.arange(f.size), root_clamp_dofs(mesh))
+    u = np.zeros_like(f)
+    u[free] = spla.spsolve(K.tocsc()[free][:, free], f[free])
+    le, te = mesh.le_nodes[-1], mesh.te_nodes[-1]
+    return 1.0 / ((u[n * le + 2] - u[n * te + 2]) / mesh.chord)

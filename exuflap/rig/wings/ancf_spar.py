@@ -12,12 +12,10 @@ adds its read-outs (momentum, energies, root load) to the plate's.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .section import spar_tube
-from .spar import SPAR_COLOR
+from .le_beam import add_le_beam, node_axes_in_root
 from .spar_section import AXIAL_STIFFNESS_FACTOR
 
 
@@ -25,44 +23,21 @@ class LeadingEdgeSpar:
     """The tube on the LE of ``wing`` (an :class:`~exuflap.rig.wings.ancf.ANCFWing` being built)."""
 
     def __init__(self, mbs, wing, spar):
-        import exudyn as exu
         import exudyn.itemInterface as ii
-        from exudyn import rigidBodyUtilities as rbu
 
         tube = spar_tube(spar)
         side, mount = wing.side, wing.mount
         s_n = wing.y_nodes
         self.h = h = np.diff(s_n)
         a_s, i_s = tube.area, tube.second_moment
-        self.R_nr = R_nr = np.column_stack([[0.0, side, 0.0], [-side, 0.0, 0.0], [0.0, 0.0, 1.0]])
-        p_r, R_r = mount.position0, mount.rotation0
-        Rn = R_r @ R_nr
-        rv = list(rbu.RotationMatrix2RotationVector(Rn))
-        om_l = list(Rn.T @ mount.angular_velocity0)
-        self.nodes = []
-        for si in s_n:
-            pt = p_r + R_r @ np.array([0.0, side * si, 0.0])
-            self.nodes.append(mbs.AddNode(ii.NodeRigidBodyRotVecLG(
-                referenceCoordinates=list(pt) + rv, initialVelocities=list(mount.point_velocity0(pt)) + om_l)))
+        self.R_nr = R_nr = node_axes_in_root(side)
         e, g = spar.youngs_modulus_pa, spar.shear_modulus_pa
         self.k6 = k6 = np.array([e * a_s * AXIAL_STIFFNESS_FACTOR, 0.5 * g * a_s, 0.5 * g * a_s, g * 2.0 * i_s,
                                  e * i_s, e * i_s])
         self.mass_per_length = ms = spar.density_kg_m3 * a_s
-        geo = exu.BeamSectionGeometry()
-        ro = 0.5 * tube.outer_diameter
-        ang = np.linspace(0.0, 2.0 * math.pi, 13)[:-1]
-        geo.polygonalPoints = exu.Vector2DList([[ro * math.cos(x), ro * math.sin(x)] for x in ang])
-        vis = ii.VObjectBeamGeometricallyExact(sectionGeometry=geo, color=SPAR_COLOR)
-        self.elements = []
-        for k in range(len(h)):
-            sec = exu.BeamSection()
-            sec.stiffnessMatrix = np.diag(k6)
-            sec.massPerLength = ms
-            sec.inertia = spar.density_kg_m3 * np.diag([2.0 * i_s, i_s, i_s])
-            self.elements.append(mbs.AddObject(ii.ObjectBeamGeometricallyExact(
-                nodeNumbers=[self.nodes[k], self.nodes[k + 1]], length=float(h[k]), sectionData=sec,
-                visualization=vis)))
-        self.markers = [mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=nd)) for nd in self.nodes]
+        self.nodes, self.elements, self.markers = add_le_beam(
+            mbs, mount, side, s_n, [k6] * len(h), ms, spar.density_kg_m3 * np.diag([2.0 * i_s, i_s, i_s]),
+            0.5 * tube.outer_diameter)
         # the tube's damping: the plate's beta on a co-rotating damper per element (the GE beam
         # ignores BeamSection.dampingMatrix, exudyn-notes / spar.py)
         self.dampers = []

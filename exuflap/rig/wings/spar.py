@@ -47,6 +47,7 @@ import numpy as np
 from ...aero.sections import SectionState
 from ...errors import UserError
 from .base import BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_matrix
+from .le_beam import add_le_beam, node_axes_in_root
 from .modes import clamped_ode2_modes, mode_list
 from .section import spar_tube
 from .spar_kinematics import cross, rotation_matrices, sections, sparse_container, unit
@@ -54,7 +55,6 @@ from .spar_section import chord_at, first_frequency_estimate, section_stiffness,
 
 __all__ = ["SparWing", "chord_at", "section_stiffness", "skin_piece"]
 
-SPAR_COLOR = [0.15, 0.15, 0.15, 1.0]
 
 
 class SparWing(WingModel):
@@ -142,10 +142,8 @@ class SparWing(WingModel):
     # -- construction ---------------------------------------------------------------------
     def __init__(self, mbs, cfg, side, mount, strip_y, *, gravity=True, newton_added_mass=None):
         super().__init__(mbs, cfg, side, mount, strip_y, gravity=gravity)
-        import exudyn as exu
         import exudyn.graphics as graphics
         import exudyn.itemInterface as ii
-        from exudyn import rigidBodyUtilities as rbu
 
         ne, side = cfg.structure.spar_elements, self.side
         L = self.half_span
@@ -155,33 +153,12 @@ class SparWing(WingModel):
         self.ne = ne
         self.s_nodes = s_n = np.linspace(0.0, L, ne + 1)
         self.h = h = np.diff(s_n)
-        self.R_nr = R_nr = np.column_stack([[0.0, side, 0.0], [-side, 0.0, 0.0], [0.0, 0.0, 1.0]])
-        p_r, R_r = mount.position0, mount.rotation0
-        Rn = R_r @ R_nr
-        rv = list(rbu.RotationMatrix2RotationVector(Rn))
-        om_l = list(Rn.T @ mount.angular_velocity0)
-        self.nodes = []
-        for si in s_n:
-            pt = p_r + R_r @ np.array([0.0, side * si, 0.0])
-            self.nodes.append(mbs.AddNode(ii.NodeRigidBodyRotVecLG(
-                referenceCoordinates=list(pt) + rv, initialVelocities=list(mount.point_velocity0(pt)) + om_l)))
+        self.R_nr = R_nr = node_axes_in_root(side)
         self.K6 = K6 = section_stiffness(cfg, chord_at(cfg, 0.5 * (s_n[1:] + s_n[:-1])))
         self.mass_per_length_spar = ms = sp.density_kg_m3 * a_s
-        geo = exu.BeamSectionGeometry()     # the tube, drawn by Exudyn along the beam
-        ro = 0.5 * (tube.outer_diameter if tube is not None else p.thickness_m)
-        ang = np.linspace(0.0, 2.0 * math.pi, 13)[:-1]
-        geo.polygonalPoints = exu.Vector2DList([[ro * math.cos(x), ro * math.sin(x)] for x in ang])
-        vis = ii.VObjectBeamGeometricallyExact(sectionGeometry=geo, color=SPAR_COLOR)
-        self.elements = []
-        for k in range(ne):
-            sec = exu.BeamSection()
-            sec.stiffnessMatrix = np.diag(K6[k])
-            sec.massPerLength = ms
-            sec.inertia = sp.density_kg_m3 * np.diag([2.0 * i_s, i_s, i_s])
-            self.elements.append(mbs.AddObject(ii.ObjectBeamGeometricallyExact(
-                nodeNumbers=[self.nodes[k], self.nodes[k + 1]], length=float(h[k]), sectionData=sec,
-                visualization=vis)))
-        self.markers = [mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=nd)) for nd in self.nodes]
+        ro = 0.5 * (tube.outer_diameter if tube is not None else p.thickness_m)   # drawn by Exudyn
+        self.nodes, self.elements, self.markers = add_le_beam(
+            mbs, mount, side, s_n, K6, ms, sp.density_kg_m3 * np.diag([2.0 * i_s, i_s, i_s]), ro)
         # ribs: the skin over each node's tributary strip [mid(k-1, k), mid(k, k+1)], drawn as a
         # thin plate of that strip
         edges = np.concatenate([[0.0], 0.5 * (s_n[1:] + s_n[:-1]), [L]])
