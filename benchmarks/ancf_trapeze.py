@@ -66,6 +66,7 @@ def ancf_twist_deg(cfg, torque, steps):
     import numpy as np
 
     from exuflap.rig import plate_fe
+    from exuflap.rig.solver import solve_static
     from exuflap.rig.wings import add_wing
 
     SC = exu.SystemContainer()
@@ -77,17 +78,7 @@ def ancf_twist_deg(cfg, torque, steps):
         mk = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=w.nodes[w.node_index(i, w.ns)]))
         mbs.AddLoad(ii.LoadTorqueVector(markerNumber=mk, loadVector=[0.0, s * torque, 0.0]))
     mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ss.solution.file.write = False
-    ss.staticSolver.numberOfLoadSteps = steps
-    ss.staticSolver.newton.relativeTolerance = 1e-9
-    ss.staticSolver.newton.absoluteTolerance = 1e-9
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    exu.config.printToConsole = False
-    try:
-        mbs.SolveStatic(ss)
-    finally:
-        exu.config.printToConsole = True
+    solve_static(mbs, load_steps=steps, relative_tolerance=1e-9, absolute_tolerance=1e-9, sparse=True)
     return float(w.twist_deg_at(mbs, [L])[0])
 
 

@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 
 from exuflap.results import cycle_stats
+from exuflap.rig.solver import solve_static
 
 
 def mean_and_amplitude(cfg, cols, key, n_cycles=1.0):
@@ -13,20 +14,10 @@ def mean_and_amplitude(cfg, cols, key, n_cycles=1.0):
     return mean, 0.5 * (hi - lo)
 
 
-def quiet_static(mbs, *, relative_tolerance=1e-6, absolute_tolerance=1e-10, load_steps=1):
+def quiet_static(mbs, *, relative_tolerance=1e-6, absolute_tolerance=1e-10, load_steps=1, sparse=False):
     """Exudyn's static solve without its console output and without a solution file."""
-    import exudyn as exu
-
-    ss = exu.SimulationSettings()
-    ss.solution.file.write = False
-    ss.staticSolver.newton.relativeTolerance = relative_tolerance
-    ss.staticSolver.newton.absoluteTolerance = absolute_tolerance
-    ss.staticSolver.numberOfLoadSteps = load_steps
-    exu.config.printToConsole = False
-    try:
-        mbs.SolveStatic(ss)
-    finally:
-        exu.config.printToConsole = True
+    solve_static(mbs, load_steps=load_steps, relative_tolerance=relative_tolerance,
+                 absolute_tolerance=absolute_tolerance, sparse=sparse)
 
 
 def wait_for(pred, timeout, what, poll_s=0.02):

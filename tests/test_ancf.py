@@ -18,6 +18,7 @@ import pytest
 from exuflap.config import RunConfig
 from exuflap.rig.wings import add_wing, model_class
 from exuflap.rig.plate_fe import edge_shares
+from support import quiet_static
 
 CFG = RunConfig().with_overrides({"structure.model": "ancf"})
 L, C = CFG.wing.half_span_m, CFG.wing.chord_m
@@ -32,17 +33,7 @@ def _on_ground(cfg, y=(0.1,), side=1, HT=None):
 
 
 def _static(mbs, steps):
-    ss = exu.SimulationSettings()
-    ss.solution.file.write = False
-    ss.staticSolver.numberOfLoadSteps = steps
-    ss.staticSolver.newton.relativeTolerance = 1e-9
-    ss.staticSolver.newton.absoluteTolerance = 1e-9
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    exu.config.printToConsole = False
-    try:
-        mbs.SolveStatic(ss)
-    finally:
-        exu.config.printToConsole = True
+    quiet_static(mbs, load_steps=steps, relative_tolerance=1e-9, absolute_tolerance=1e-9, sparse=True)
 
 
 def _tip_torque(mbs, w, torque):

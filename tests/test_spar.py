@@ -23,6 +23,7 @@ from exuflap.results import cycle_stats  # noqa: E402
 from exuflap.rig.solver import simulate_rig  # noqa: E402
 from exuflap.rig.wings import add_wing, clamped_frequencies  # noqa: E402
 from exuflap.rig.wings.spar import SparWing, section_stiffness  # noqa: E402
+from support import quiet_static  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 FILM = str(ROOT / "wings" / "rect-ar558-spar-film.toml")
@@ -77,16 +78,7 @@ def test_static_large_torsion_is_exact(deg):
     T = gj * math.radians(deg) / L
     mbs.AddLoad(ii.LoadTorqueVector(markerNumber=w.markers[-1], loadVector=[T, 0.0, 0.0]))
     mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ss.solution.file.write = False
-    ss.staticSolver.newton.relativeTolerance = 1e-10
-    ss.staticSolver.newton.absoluteTolerance = 1e-12
-    ss.staticSolver.numberOfLoadSteps = 10
-    exu.config.printToConsole = False
-    try:
-        mbs.SolveStatic(ss)
-    finally:
-        exu.config.printToConsole = True
+    quiet_static(mbs, relative_tolerance=1e-10, absolute_tolerance=1e-12, load_steps=10)
     assert w.tip_twist_deg(mbs) == pytest.approx(deg, rel=1e-9)
     assert w.twist_deg_at(mbs, [0.5 * L])[0] == pytest.approx(0.5 * deg, rel=1e-6), "linear along the span"
     p_le, p_te = w.edge_points(mbs, [L])

@@ -303,3 +303,23 @@ def _failure_cause(cfg, mbs, rig, exc=None, caught=()):
         where = "/".join(str(w.filename).replace("\\", "/").split("/")[-2:])
         seen.append(f"non-finite values in the Python hooks first at {where}:{w.lineno} ({w.message})")
     return diagnose.likely_cause(cfg, "" if exc is None else str(exc), "; ".join(seen) or None)
+
+
+def solve_static(mbs, *, load_steps: int = 1, relative_tolerance: float = 1e-6,
+                 absolute_tolerance: float = 1e-10, sparse: bool = False) -> None:
+    """Exudyn's static solve of an assembled system, without console output or solution file
+    (static checks of the wing models; ``sparse``: Eigen's sparse solver for large plates)."""
+    import exudyn as exu
+
+    ss = exu.SimulationSettings()
+    ss.solution.file.write = False
+    ss.staticSolver.newton.relativeTolerance = relative_tolerance
+    ss.staticSolver.newton.absoluteTolerance = absolute_tolerance
+    ss.staticSolver.numberOfLoadSteps = load_steps
+    if sparse:
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    exu.config.printToConsole = False
+    try:
+        mbs.SolveStatic(ss)
+    finally:
+        exu.config.printToConsole = True
