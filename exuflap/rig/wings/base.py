@@ -141,6 +141,12 @@ def mount_root(mbs, root_body: int, root_local_HT) -> RootMount:
 # Small numeric helpers shared by the models
 
 
+def chord_twist_deg(ec) -> float:
+    """Nose-up twist (deg) of a section whose chord direction (LE -> TE) is ``ec`` in the root
+    frame: the chord line's angle about the span."""
+    return math.degrees(math.atan2(-ec[2], ec[0]))
+
+
 def skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 

@@ -1,12 +1,11 @@
 """``structure.model = "beam"``: a chain of geometrically exact beams along the mid-chord line."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from ...aero.sections import SectionState, row_cross
-from .base import PLATE_COLOR, PROCESS_BYTES, WingModel, hat_matrix, stiffness_damping_beta, unit
+from .base import PLATE_COLOR, PROCESS_BYTES, WingModel, chord_twist_deg, hat_matrix, stiffness_damping_beta, unit
 from .modes import clamped_ode2_modes, mode_list
 from .section import euler_bernoulli_frequencies
 
@@ -244,8 +243,7 @@ class BeamWing(WingModel):
         return float(self._tip_in_root(mbs)[0][2])
 
     def tip_twist_deg(self, mbs) -> float:
-        ec = self._tip_in_root(mbs)[1]
-        return math.degrees(math.atan2(-ec[2], ec[0]))
+        return chord_twist_deg(self._tip_in_root(mbs)[1])
 
     def momentum_rate(self, mbs) -> np.ndarray:
         import exudyn as exu

@@ -46,7 +46,8 @@ import numpy as np
 
 from ...aero.sections import SectionState
 from ...errors import UserError
-from .base import BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_matrix
+from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
+                   chord_twist_deg, hat_matrix)
 from .le_beam import add_le_beam, node_axes_in_root
 from .modes import clamped_ode2_modes, mode_list
 from .section import spar_tube
@@ -459,8 +460,7 @@ class SparWing(WingModel):
         return float(self._tip_in_root(mbs)[0][2])
 
     def tip_twist_deg(self, mbs) -> float:
-        ec = self._tip_in_root(mbs)[1]
-        return math.degrees(math.atan2(-ec[2], ec[0]))
+        return chord_twist_deg(self._tip_in_root(mbs)[1])
 
     def momentum_rate(self, mbs) -> np.ndarray:
         """sum m a: the spar's lumped node masses (the GE beam's mass interpolates the node
