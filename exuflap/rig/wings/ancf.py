@@ -189,7 +189,7 @@ class ANCFWing(WingModel):
         p_r, R_r = mount.position0, mount.rotation0
         sx, sy = R_r[:, 0], self.side * R_r[:, 1]
         # node frame in the root frame (slope x, slope y, their normal): diag(1, side, side)
-        self._node_in_root = np.diag([1.0, float(self.side), float(self.side)])
+        self.node_in_root = np.diag([1.0, float(self.side), float(self.side)])
         om = mount.angular_velocity0
         self.nodes, self._x0 = [], []
         for j in range(ns + 1):
@@ -232,7 +232,7 @@ class ANCFWing(WingModel):
         self.clamp_joints, self._clamp_in_root = [], []
         for i in range(nc + 1):
             HT = np.eye(4)
-            HT[:3, :3] = self._node_in_root
+            HT[:3, :3] = self.node_in_root
             HT[:3, 3] = self._x0[self.node_index(i, 0)]
             m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=mount.body, localHT=mount.local_HT @ HT))
             m1 = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=self.nodes[self.node_index(i, 0)]))

@@ -47,7 +47,7 @@ class LeadingEdgeSpar:
                 self.dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
                     markerNumbers=[self.markers[k], self.markers[k + 1]], stiffness=np.zeros((6, 6)), damping=D)))
         # ties to the plate's LE nodes: the marker on the plate node turned into the beam node's frame
-        A = wing._node_in_root.T @ R_nr
+        A = wing.node_in_root.T @ R_nr
         HT = np.eye(4)
         HT[:3, :3] = A
         self.ties = []
