@@ -13,6 +13,7 @@ Behaviour with generous timeouts; the times are measured by benchmarks/reliabili
 import csv
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from exuflap.outputs import STAGING_PREFIX
 from support import wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -125,11 +127,19 @@ def test_a_killed_parent_leaves_no_workers_and_a_rerun_is_byte_identical(tmp_pat
             os.killpg(p.pid, signal.SIGKILL)
     # nothing more written after the kill: a case that was publishing at that instant at most
     assert len(set(_complete(out)) - at_kill) <= 1 and len(_complete(out)) < CASES
-    assert not [x for x in out.rglob("*") if ".exuflap-staging" in x.name]
+    # The workers end themselves and leave no staging folder. SIGKILL cannot be handled: the
+    # parent publishes sweep.csv after every finished case and may die in the middle of it, so
+    # its own staging folder beside sweep.csv is the only one allowed; the rerun removes it
+    # (staging folders of dead exuflap processes go when an output folder is prepared).
+    left = [x for x in out.rglob("*") if STAGING_PREFIX in x.name]
+    assert all(x.parent == out and x.name.startswith(f"{STAGING_PREFIX}{p.pid}@") for x in left), left
+    # what such a kill leaves, whether or not this one hit the publishing instant
+    (out / f"{STAGING_PREFIX}{p.pid}@{socket.gethostname()}-0badf00d").mkdir(exist_ok=True)
     r = subprocess.run([sys.executable, "-m", "exuflap", "sweep", str(sweep_file), "--jobs", "2", "--out", str(out),
                         "--quiet"], cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "from complete folders of an earlier run" in r.stdout
+    assert not [x for x in out.rglob("*") if STAGING_PREFIX in x.name]
     assert (out / "sweep.csv").read_bytes() == (ref / "sweep.csv").read_bytes()
     for case in _complete(ref):
         assert (out / case / "timeseries.csv").read_bytes() == (ref / case / "timeseries.csv").read_bytes()
