@@ -50,7 +50,7 @@ from ...aero.sections import SectionState, row_cross, sections_from_rows
 from ...errors import UserError
 from ...threads import one_blas_thread
 from .. import joints
-from .base import PLATE_COLOR, PROCESS_BYTES, WingModel, stiffness_damping_beta
+from .base import PLATE_COLOR, PROCESS_BYTES, WingModel, stiffness_damping_beta, strip_widths
 from .modes import mode_list
 from .section import euler_bernoulli_frequencies, spar_tube
 
@@ -94,6 +94,14 @@ def edge_rows(stations, y_nodes):
         W[r, k + off] = w[:, col]
         D[r, k + off] = dw[:, col]
     return W, D, k, 2.0 * s - 1.0
+
+
+def plate_law(p):
+    """(membrane, bending) 3 x 3 stiffness of the isotropic plate ``p``: E t Db and E t^3/12 Db,
+    Db the plane-stress law in (xx, yy, 2 xy)."""
+    nu, t, e = p.poisson_ratio, p.thickness_m, p.youngs_modulus_pa
+    Db = np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]]) / (1.0 - nu * nu)
+    return e * t * Db, e * t ** 3 / 12.0 * Db
 
 
 def plate_first_frequency(cfg) -> float:
@@ -203,11 +211,9 @@ class ANCFWing(WingModel):
                 self._x0.append(loc)
         self._x0 = np.array(self._x0)
         self.thickness_m = t = p.thickness_m
-        e, nu = p.youngs_modulus_pa, p.poisson_ratio
-        Db = np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]]) / (1.0 - nu * nu)
         Ds, Dk = exu.Matrix3DList(), exu.Matrix3DList()
-        Ds.Append(e * t * Db)
-        Dk.Append(e * t ** 3 / 12.0 * Db)
+        for lst, D in zip((Ds, Dk), plate_law(p)):
+            lst.Append(D)
         self.f1_estimate_hz = plate_first_frequency(cfg)
         self.beta = stiffness_damping_beta(cfg, self.f1_estimate_hz)
         reduced = 1 if a.integration == "reduced" else 0
@@ -276,7 +282,7 @@ class ANCFWing(WingModel):
                 nodeNumbers=self.le_nodes + self.te_nodes, massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
                 forceVector=np.zeros(nd)))
             self.items["load_object"] = self.load_object
-            width = _strip_widths(self.strip_y, L)
+            width = strip_widths(self.strip_y, L)
             self._ma = rho * math.pi * c_s * c_s / 4.0 * width
             self._da = rho * math.pi * cfg.flow.speed_m_s * c_s * width
             self._Ma = self._Da = self._en_set = self._obj_idx = None
@@ -449,10 +455,7 @@ class ANCFWing(WingModel):
         import exudyn as exu
 
         ot = exu.OutputVariableType
-        p = self.cfg.wing.structure.plate
-        nu, t, e = p.poisson_ratio, p.thickness_m, p.youngs_modulus_pa
-        Db = np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]]) / (1.0 - nu * nu)
-        Ds, Dk = e * t * Db, e * t ** 3 / 12.0 * Db
+        Ds, Dk = plate_law(self.cfg.wing.structure.plate)
         if self.cfg.structure.ancf.integration == "reduced":
             rule_m = (np.array([-1.0, 0.0, 1.0]), np.array([1.0, 4.0, 1.0]) / 3.0)
             rule_b = (np.array([-1.0, 1.0]) / math.sqrt(3.0), np.array([1.0, 1.0]))
@@ -485,15 +488,6 @@ class ANCFWing(WingModel):
             f_tot += f
             m_tot += m + row_cross(R_r @ HT[:3, 3], f)
         return f_tot, m_tot
-
-
-def _strip_widths(strip_y, L):
-    """Widths of the strips around their stations (midpoints between neighbours, 0 and L)."""
-    order = np.argsort(strip_y)
-    ys = np.asarray(strip_y, float)[order]
-    width = np.empty(len(ys))
-    width[order] = np.diff(np.concatenate([[0.0], 0.5 * (ys[1:] + ys[:-1]), [L]]))
-    return width
 
 
 def _voigt(v):

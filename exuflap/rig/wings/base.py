@@ -141,6 +141,16 @@ def mount_root(mbs, root_body: int, root_local_HT) -> RootMount:
 # Small numeric helpers shared by the models
 
 
+def strip_widths(strip_y, half_span) -> np.ndarray:
+    """Tributary widths of strips at stations ``strip_y`` (any order): from the midpoints between
+    neighbours, 0 at the root and ``half_span`` at the tip."""
+    order = np.argsort(strip_y)
+    ys = np.asarray(strip_y, float)[order]
+    width = np.empty(len(ys))
+    width[order] = np.diff(np.concatenate([[0.0], 0.5 * (ys[1:] + ys[:-1]), [half_span]]))
+    return width
+
+
 def chord_twist_deg(ec) -> float:
     """Nose-up twist (deg) of a section whose chord direction (LE -> TE) is ``ec`` in the root
     frame: the chord line's angle about the span."""

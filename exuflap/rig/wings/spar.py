@@ -47,7 +47,7 @@ import numpy as np
 from ...aero.sections import SectionState
 from ...errors import UserError
 from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
-                   chord_twist_deg, hat_matrix)
+                   chord_twist_deg, hat_matrix, strip_widths)
 from .le_beam import add_le_beam, node_axes_in_root
 from .modes import clamped_ode2_modes, mode_list
 from .section import spar_tube
@@ -206,11 +206,7 @@ class SparWing(WingModel):
         self._Wb = hat_matrix(self.strip_y, s_n)
         self._Wb_T = self._Wb.T.copy()
         # self.strip_chord (WingModel): the planform's chords of the strips the loads are for
-        order = np.argsort(self.strip_y)
-        ys = self.strip_y[order]
-        width = np.empty(self.n)
-        width[order] = np.diff(np.concatenate([[0.0], 0.5 * (ys[1:] + ys[:-1]), [L]]))
-        self.strip_width = width
+        self.strip_width = strip_widths(self.strip_y, L)
         # the load object: strip loads as generalized forces + Newton-matrix terms (docstring)
         self._nd = nd6 = 6 * (ne + 1)
         z = np.zeros((nd6, nd6))
