@@ -366,3 +366,27 @@ def test_spar_wing_with_lifting_line_half_rig_equals_full_rig():
 def _stats_last(cfg, cols, key):
     mean, lo, hi = cycle_stats(cols["time_s"], cols[key], cfg.period_s, 0.5)
     return mean, 0.5 * (hi - lo)
+
+
+def test_fixed_k_single_copy_path_equals_the_general_solver():
+    """LiftingLineWing.solve has a lean path for one copy of the strips under the fixed-k lag
+    (gains kept while the weights stay); a one-column copy takes induced.lifting_line's general
+    branch. Both are Eq. 10.9: the same circulation, induced and lag angles (1e-12), with and
+    without separated strips' shedding."""
+    kin, geo, c, w, U = _flapping_state(pitch=0.3, rate=4.0)
+    n = kin.n // 2
+    s = StripSet(c, w, Flow(U, RHO), 5.58, 4.0, 0.3, AeroParams(),
+                 AeroOptions(model="mst", lag="fixed-k", induced="lifting-line"), wings=((0, n), (n, 2 * n)))
+    ll = s.lifting_line
+    from exuflap.aero import attached
+    a_tot, a_dot = attached.kinematic_angle(kin, s.chord, s._K)
+    rng = np.random.default_rng(5)
+    wgt = (rng.random(kin.n) > 0.3).astype(float)
+    shed = rng.normal(0.0, 0.05, kin.n)
+    for weight, shed_fixed in ((None, None), (wgt, shed)):
+        one = ll.solve(geo, a_tot, a_dot, None, weight, shed_fixed)
+        col = ll.solve(geo, a_tot[:, None], a_dot[:, None], None,
+                       None if weight is None else weight[:, None], None if shed_fixed is None else shed_fixed[:, None])
+        for name in ("circulation", "alpha_ind"):
+            a, b = np.asarray(getattr(one, name)), np.asarray(getattr(col, name))[:, 0]
+            assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(a).max()), name

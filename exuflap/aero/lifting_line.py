@@ -200,7 +200,7 @@ class LiftingLineWing:
         infl = self.influence(geometry)
         copies = 1 if np.ndim(alpha_tot) == 1 else alpha_tot.shape[1]
         c1 = None
-        if self.lag == "fixed-k" and copies == 1 and self.omega > 0.0:
+        if self.lag == "fixed-k" and np.ndim(alpha_tot) == 1 and self.omega > 0.0:
             return self._harmonic(infl, alpha_tot, alpha_dot, weight, shed_fixed)
         if self.lag == "fixed-k":
             tb = self.theta_bar if copies == 1 else self.theta_bar[:, None]
