@@ -224,11 +224,15 @@ def main(argv=None):
     ap.add_argument("--root", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     args = ap.parse_args(argv)
     sys.path.insert(0, os.path.abspath(args.root))
-    import exudyn  # noqa: F401  (import cost not in any timing)
+    # exudyn imported the way exuflap imports it (its module choice, exuflap.rig.exudyn_module;
+    # a tree from before that choice imports the checked module); import cost not in any timing
+    import exuflap.rig
+    import exudyn
 
     from exuflap.config import RunConfig
 
-    machine = machine_text()
+    module = getattr(exudyn, "_compiledModuleName", "exudynCPP")
+    machine = f"{machine_text()}, {module}"
     all_v = variants(RunConfig, os.path.abspath(args.root))
     names = [v for v in args.variants.split(",") if v]
     results = {}

@@ -8,6 +8,7 @@ import numpy as np
 
 from ...aero.sections import SectionState, row_cross, sections_from_rows
 from ...errors import UserError
+from ..exudyn_module import argument_checks
 from ...threads import one_blas_thread
 from .base import (BATCHED_SECTIONS, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_weights,
                    skew, stiffness_damping_beta)
@@ -188,11 +189,12 @@ class FFRFWing(WingModel):
         self.beta = stiffness_damping_beta(cfg, self.freqs_hz[0])
         p_r, R_r = mount.position0, mount.rotation0
         g = [0.0, 0.0, -cfg.structure.gravity_m_s2] if gravity else [0.0, 0.0, 0.0]
-        d = mbs.CreateFFRFReducedOrderObject(
-            name=f"wing{self.side:+d}", femInterface=fem, referencePosition=list(p_r),
-            referenceRotationMatrix=R_r, initialVelocity=list(mount.velocity0),
-            initialAngularVelocity=list(mount.angular_velocity0), stiffnessProportionalDamping=self.beta,
-            gravity=g, color=PLATE_COLOR, showMarkers=False)
+        with argument_checks():     # needed under the fast module (exudyn_module.argument_checks)
+            d = mbs.CreateFFRFReducedOrderObject(
+                name=f"wing{self.side:+d}", femInterface=fem, referencePosition=list(p_r),
+                referenceRotationMatrix=R_r, initialVelocity=list(mount.velocity0),
+                initialAngularVelocity=list(mount.angular_velocity0), stiffnessProportionalDamping=self.beta,
+                gravity=g, color=PLATE_COLOR, showMarkers=False)
         dd = d["FFRFReducedOrderObjectDict"] if "FFRFReducedOrderObjectDict" in d else d
         self.node_rigid, self.node_modal = dd["nRigidBody"], dd["nGenericODE2"]
         self.body = dd["oFFRFreducedOrder"]
