@@ -20,6 +20,7 @@ import json
 import math
 import os
 import platform
+import sys
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -58,6 +59,10 @@ def versions() -> dict:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:  # pragma: no cover - exudyn is a dependency
             out[pkg] = None
+    # which compiled Exudyn module ran (exuflap.rig.exudyn_module): read off the imported
+    # module, never importing it here; None where no Exudyn model was built
+    exu = sys.modules.get("exudyn")
+    out["exudyn_module"] = getattr(exu, "_compiledModuleName", None) if exu is not None else None
     return out
 
 

@@ -58,6 +58,8 @@ def test_checked_module_gives_the_same_load_cells(tmp_path):
         cols[mod] = data
         summary = json.loads((tmp_path / mod / "summary.json").read_text())
         assert summary["timing"]["simulated_s"] == pytest.approx(0.25)
+        want = "exudynCPPfast" if mod == "fast" and _cpu_has_avx2() else "exudynCPP"
+        assert summary["versions"]["exudyn_module"] == want
     for key in ("loadcell_vertical_N", "loadcell_horizontal_N"):
         a, b = cols["checked"][key], cols["fast"][key]
         peak = np.max(np.abs(a))
