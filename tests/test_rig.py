@@ -288,13 +288,15 @@ def test_solver_failure_is_simulation_error():
     assert "likely cause" in str(e.value)
 
 
-@pytest.mark.parametrize("model", ["rigid", "beam", "ffrf"])
+@pytest.mark.parametrize("model", ["rigid", "beam", "ffrf", "ancf"])
 def test_with_the_wing_models(model):
     """Load cell = -sum m a and motor work = change of kinetic + elastic + gravitational energy
     with the wing models of exuflap.rig.wings (a missing or renamed model fails: model_class
     raises). Gravity on: every model's gravitational_energy enters the balance. Flexible wings:
     no structural damping (no dissipation read-out), one cycle, Newton relTol 1e-8 (at the
-    default 1e-6 the FFRF wing agrees to 1.1e-6 only: the Newton tolerance, measured)."""
+    default 1e-6 the FFRF wing agrees to 1.1e-6 only: the Newton tolerance, measured). The ANCF
+    plate (1 ms step): load cell to 2e-15, motor work to 0.05 % with 27 % of the energy change
+    elastic (measured)."""
     from exuflap.rig.wings import model_class
 
     model_class(model)
