@@ -58,9 +58,9 @@ def test_clamped_frequencies_are_the_kirchhoff_cantilever_plate_values():
 
 @pytest.mark.parametrize("kappa_L,tol", [(math.pi / 2, 1e-4), (math.pi, 5e-4)])
 def test_end_moment_curls_the_strip_into_the_closed_form_circle(kappa_L, tol):
-    """nu = 0, 10 x 2 mesh, pure end moment M about the chord axis: curvature M / (D c), the tip
-    edge at y = sin(kL)/k, z = (1 - cos kL)/k (LE and TE alike); tolerance as a share of L
-    (measured 2.7e-5 at pi/2, 1.8e-4 at pi: geometrically exact, no rotation limit)."""
+    """nu = 0, the default 8 x 2 mesh, pure end moment M about the chord axis: curvature M / (D c),
+    the tip edge at y = sin(kL)/k, z = (1 - cos kL)/k (LE and TE alike); tolerance as a share of
+    L (measured 2.2e-5 at pi/2, 9.8e-5 at pi: geometrically exact, no rotation limit)."""
     cfg = CFG.with_overrides({"wing.structure.plate.poisson_ratio": 0.0, "structure.ancf.chord_elements": 2})
     p = cfg.wing.structure.plate
     d = p.youngs_modulus_pa * p.thickness_m ** 3 / 12.0
