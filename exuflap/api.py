@@ -282,3 +282,21 @@ def view(run_dir, *, case=None):
     from .viewer import replay
 
     replay(run_dir, case=case)
+
+
+def versions() -> dict:
+    """What exuflap runs on (the CLI's ``--version``): exuflap, Python, numpy, scipy, exudyn and
+    the compiled Exudyn module it selects (exuflap.rig.exudyn_module), as summary.json records
+    them."""
+    from . import rig  # noqa: F401  (selects and imports Exudyn's compiled module)
+    from .results import versions as _versions
+    from .version import __version__
+
+    return {"exuflap": __version__, **_versions()}
+
+
+def version_text() -> str:
+    """One line of :func:`versions`."""
+    v = versions()
+    return (f"exuflap {v['exuflap']} (exudyn {v['exudyn']} {v['exudyn_module']}, numpy {v['numpy']}, "
+            f"scipy {v['scipy']}, Python {v['python']})")

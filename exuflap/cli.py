@@ -30,6 +30,18 @@ class _Parser(argparse.ArgumentParser):
         raise UserError(f"{message} (see '{self.prog} --help')")
 
 
+class _Version(argparse.Action):
+    """``--version``: exuflap's version and what it runs on, Exudyn's compiled module included
+    (imported only when asked: the other commands' start-up stays as it was)."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, help="print the versions exuflap runs on and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(api.version_text())
+        parser.exit()
+
+
 def _one_line(text) -> str:
     return " ".join(str(text).split())
 
@@ -67,6 +79,7 @@ def _parser() -> argparse.ArgumentParser:
                 epilog="example:\n  exuflap run --set structure.model=none --set solver.cycles=2\n"
                        "every key of a run file can be set with --set KEY=VALUE; "
                        f"{len(all_keys())} keys, e.g. flow.speed_m_s, motion.pitch_deg, aero.model")
+    p.add_argument("--version", action=_Version)
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 

@@ -198,3 +198,13 @@ def test_info_without_a_file_is_the_default_case(capsys):
     assert d["frequencies_hz"][0]["mode"] == "bending 1"
     assert d["frequencies_hz"][0]["hz"] == pytest.approx(14.19, abs=0.01)
     assert d["frequencies_hz"] == exuflap.info()["frequencies_hz"]
+
+
+def test_version_names_what_exuflap_runs_on(capsys):
+    """`exuflap --version`: exit 0, one line with exuflap's and Exudyn's versions and the compiled
+    Exudyn module that runs (summary.json's versions, exuflap.versions() in Python)."""
+    assert main(["--version"]) == 0
+    out = capsys.readouterr().out
+    v = exuflap.versions()
+    assert out.count("\n") == 1 and out.startswith(f"exuflap {exuflap.__version__} (exudyn {v['exudyn']} ")
+    assert v["exudyn_module"] in ("exudynCPPfast", "exudynCPP") and v["exudyn_module"] in out
