@@ -60,7 +60,7 @@ def versions() -> dict:
         except metadata.PackageNotFoundError:  # pragma: no cover - exudyn is a dependency
             out[pkg] = None
     # which compiled Exudyn module ran (exuflap.rig.exudyn_module): read off the imported
-    # module, never importing it here; None where no Exudyn model was built
+    # module, never importing it here; None where the process never imported Exudyn
     exu = sys.modules.get("exudyn")
     out["exudyn_module"] = getattr(exu, "_compiledModuleName", None) if exu is not None else None
     return out

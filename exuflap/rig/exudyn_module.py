@@ -2,9 +2,10 @@
 
 Exudyn 1.13 ships ``exudynCPP`` (range checks on every index) and ``exudynCPPfast`` (no range
 checks, AVX2 vector code). The fast one halves the ANCF plate's solve (its numerical element
-Jacobian is most of it, docs/validation.md section 9) and gives the same results (the default
-and spar cases' load cells agree to round-off, 1e-12 relative; tests/test_exudyn_module.py), so
-exuflap takes it unless the user has chosen:
+Jacobian is most of it, docs/validation.md section 9) and gives the same results to round-off
+(the default rig's load cells within 1e-9 of their peak, tests/test_exudyn_module.py; the spar
+wing's 4-cycle means within 2e-12, the ANCF plate's within 1e-14, measured), so exuflap takes it
+unless the user has chosen:
 
 * ``EXUDYN_MODULE`` in the environment (Exudyn's own switch: ``fast``, or anything else for the
   checked module, e.g. ``EXUDYN_MODULE=checked`` to debug an index error), or ``sys.exudynFast``
