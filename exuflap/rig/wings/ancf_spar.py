@@ -15,7 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from .section import spar_tube
-from .le_beam import add_le_beam, node_axes_in_root
+from .le_beam import (add_le_beam, corotating_dampers, elastic_energy, line_kinetic_energy, lumped_masses,
+                      node_axes_in_root, root_clamp)
 from .spar_section import AXIAL_STIFFNESS_FACTOR
 
 
@@ -38,14 +39,8 @@ class LeadingEdgeSpar:
         self.nodes, self.elements, self.markers = add_le_beam(
             mbs, mount, side, s_n, [k6] * len(h), ms, spar.density_kg_m3 * np.diag([2.0 * i_s, i_s, i_s]),
             0.5 * tube.outer_diameter)
-        # the tube's damping: the plate's beta on a co-rotating damper per element (the GE beam
-        # ignores BeamSection.dampingMatrix, exudyn-notes / spar.py)
-        self.dampers = []
-        if wing.beta > 0.0:
-            for k in range(len(h)):
-                D = wing.beta * np.diag([k6[0], 0.0, 0.0, k6[3], k6[4], k6[5]]) / h[k]
-                self.dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
-                    markerNumbers=[self.markers[k], self.markers[k + 1]], stiffness=np.zeros((6, 6)), damping=D)))
+        # the tube's damping: the plate's beta (le_beam.corotating_dampers)
+        self.dampers = corotating_dampers(mbs, self.markers, [k6] * len(h), h, wing.beta)
         # ties to the plate's LE nodes: the marker on the plate node turned into the beam node's frame
         A = wing.node_in_root.T @ R_nr
         HT = np.eye(4)
@@ -55,17 +50,10 @@ class LeadingEdgeSpar:
             m_p = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=wing.nodes[wing.node_index(0, j)], localHT=HT))
             self.ties.append(mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[self.markers[j], m_p],
                                                                  constrainedAxes=[1] * 6)))
-        self.clamp_in_root = np.eye(4)
-        self.clamp_in_root[:3, :3] = R_nr
-        m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=mount.body, localHT=mount.local_HT @ self.clamp_in_root))
-        self.clamp_joint = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, self.markers[0]],
-                                                               constrainedAxes=[1] * 6))
+        self.clamp_joint, self.clamp_in_root, _ = root_clamp(mbs, mount, R_nr, self.markers[0])
         # the tube's mass lumped at the nodes for the read-outs (exact for the GE beam's linearly
         # interpolated translations) and its weight
-        self.m_node = np.zeros(len(s_n))
-        self.m_node[:-1] += 0.5 * ms * h
-        self.m_node[1:] += 0.5 * ms * h
-        self.J_node = self.m_node[:, None] * spar.density_kg_m3 * np.array([2.0 * i_s, i_s, i_s])[None] / ms
+        self.m_node, self.J_node = lumped_masses(h, ms, spar.density_kg_m3 * np.array([2.0 * i_s, i_s, i_s]))
         self.mass_kg = float(self.m_node.sum())
         if wing.gravity:
             for mk, mi in zip(self.markers, self.m_node):
@@ -99,21 +87,10 @@ class LeadingEdgeSpar:
 
     def kinetic_energy(self, mbs) -> float:
         P, V, A, R, Wl = self._read(mbs)
-        v0, v1 = V[:-1], V[1:]
-        return 0.5 * (self.mass_per_length * float(self.h @ np.sum(v0 * v0 + v0 * v1 + v1 * v1, 1)) / 3.0
-                      + float(np.sum(self.J_node * Wl * Wl)))
+        return line_kinetic_energy(self.h, self.mass_per_length, self.J_node, V, Wl)
 
     def gravitational_energy(self, mbs) -> float:
         return float(self.g * (self.m_node @ self._read(mbs)[0][:, 2]))
 
     def elastic_energy(self, mbs) -> float:
-        import exudyn as exu
-
-        ot = exu.OutputVariableType
-        U = 0.0
-        for e, hk in zip(self.elements, self.h):
-            sv = np.asarray(mbs.GetObjectOutputBody(e, ot.StrainLocal, localPosition=[0.5 * hk, 0, 0]))
-            k = np.asarray(mbs.GetObjectOutputBody(e, ot.CurvatureLocal, localPosition=[0.5 * hk, 0, 0]))
-            eps = np.array([sv[0], sv[5], sv[4], k[0], k[1], k[2]])
-            U += 0.5 * hk * float(eps @ (self.k6 * eps))
-        return float(U)
+        return elastic_energy(mbs, self.elements, self.h, [self.k6] * len(self.h))

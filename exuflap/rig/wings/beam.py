@@ -6,6 +6,7 @@ import numpy as np
 
 from ...aero.sections import SectionState, row_cross
 from .base import PLATE_COLOR, PROCESS_BYTES, WingModel, chord_twist_deg, hat_matrix, stiffness_damping_beta, unit
+from .le_beam import corotating_dampers, node_axes_in_root, root_clamp
 from .modes import clamped_ode2_modes, mode_list
 from .section import euler_bernoulli_frequencies
 
@@ -87,8 +88,7 @@ class BeamWing(WingModel):
         L, c = self.half_span, self.chord
         self.s_nodes = np.linspace(0.0, L, ne + 1)
         h = L / ne
-        R_nr = np.column_stack([[0.0, self.side, 0.0], [-self.side, 0.0, 0.0], [0.0, 0.0, 1.0]])
-        self.R_nr = R_nr
+        self.R_nr = R_nr = node_axes_in_root(self.side)
         p_r, R_r = mount.position0, mount.rotation0
         om0 = mount.angular_velocity0
         Rn = R_r @ R_nr
@@ -125,18 +125,8 @@ class BeamWing(WingModel):
             for k in range(ne)]
         self.markers = [mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n)) for n in self.nodes]
         # Measured in Exudyn 1.13.6: BeamSection.dampingMatrix is NOT transferred to
-        # ObjectBeamGeometricallyExact (GetObject shows zeros, a free decay does not decay).
-        # Stiffness-proportional damping is therefore added per element as a co-rotating
-        # rigid-body damper between its two nodes (frame of the first node: x = span), acting on
-        # the stretching rate and the relative angular velocity with beta * (EA, GJ, EI_f, EI_e)/h;
-        # for bending and torsion this is beta times the element's strain-energy rate.
-        self.dampers = []
-        if self.beta > 0.0:
-            Dd = self.beta * np.diag([s.ea, 0.0, 0.0, s.gj, s.ei_flap, s.ei_edge]) / h
-            for k in range(ne):
-                self.dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
-                    markerNumbers=[self.markers[k], self.markers[k + 1]], stiffness=np.zeros((6, 6)),
-                    damping=Dd)))
+        # ObjectBeamGeometricallyExact (GetObject shows zeros): co-rotating dampers instead
+        self.dampers = corotating_dampers(mbs, self.markers, [np.diag(K6)] * ne, np.full(ne, h), self.beta)
         self.loads_f = [mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])) for m in self.markers]
         self.loads_t = [mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])) for m in self.markers]
         # lumped nodal masses / rotary inertias (momentum and energy diagnostics, gravity)
@@ -147,12 +137,8 @@ class BeamWing(WingModel):
             g = cfg.structure.gravity_m_s2
             for m, mi in zip(self.markers, self.m_node):
                 self.gravity_loads.append(mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, -mi * g])))
-        joint_in_root = np.eye(4)
-        joint_in_root[:3, :3] = R_nr
-        joint_in_root[:3, 3] = [c / 2.0, 0.0, 0.0]
-        m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=mount.body, localHT=mount.local_HT @ joint_in_root))
-        self._set_clamp(mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, self.markers[0]],
-                                                            constrainedAxes=[1] * 6)), joint_in_root)
+        joint, joint_in_root, m0 = root_clamp(mbs, mount, R_nr, self.markers[0], offset=[c / 2.0, 0.0, 0.0])
+        self._set_clamp(joint, joint_in_root)
         self.items.update(nodes=list(self.nodes), elements=list(self.elements), markers=list(self.markers),
                           dampers=list(self.dampers), loads_force=list(self.loads_f),
                           loads_torque=list(self.loads_t), marker_clamp=m0)

@@ -48,7 +48,8 @@ from ...aero.sections import SectionState
 from ...errors import UserError
 from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
                    chord_twist_deg, hat_matrix, strip_widths)
-from .le_beam import add_le_beam, node_axes_in_root
+from .le_beam import (add_le_beam, corotating_dampers, elastic_energy, line_kinetic_energy, lumped_masses,
+                      node_axes_in_root, root_clamp)
 from .modes import clamped_ode2_modes, mode_list
 from .section import spar_tube
 from .spar_kinematics import cross, rotation_matrices, sections, sparse_container, unit
@@ -179,21 +180,13 @@ class SparWing(WingModel):
             rm.append(m), rc.append(com), rJ.append(J)
         self.rib_m, self.rib_com, self.rib_J = np.array(rm), np.array(rc), np.array(rJ)
         # the spar's mass lumped at the nodes (momentum and energy read-outs, weight)
-        self.m_node = np.zeros(ne + 1)
-        self.m_node[:-1] += 0.5 * ms * h
-        self.m_node[1:] += 0.5 * ms * h
-        self.J_node = self.m_node[:, None] * sp.density_kg_m3 * np.array([2.0 * i_s, i_s, i_s])[None] / max(ms, 1e-300)
+        self.m_node, self.J_node = lumped_masses(h, ms, sp.density_kg_m3 * np.array([2.0 * i_s, i_s, i_s]))
         self.mass_kg = float(self.m_node.sum() + self.rib_m.sum())
-        # BeamSection.dampingMatrix is ignored by ObjectBeamGeometricallyExact (Exudyn 1.13.6, the
-        # beam model's measurement): a co-rotating damper per element, beta (EA, GJ, EI_f, EI_e) / h
+        # the section damping as co-rotating dampers (le_beam.corotating_dampers)
         self.beta = 0.0
-        self.dampers = []
         if cfg.structure.damping_ratio > 0.0:
             self.beta = 2.0 * cfg.structure.damping_ratio / (2.0 * math.pi * first_frequency_estimate(cfg))
-            for k in range(ne):
-                D = self.beta * np.diag([K6[k, 0], 0.0, 0.0, K6[k, 3], K6[k, 4], K6[k, 5]]) / h[k]
-                self.dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
-                    markerNumbers=[self.markers[k], self.markers[k + 1]], stiffness=np.zeros((6, 6)), damping=D)))
+        self.dampers = corotating_dampers(mbs, self.markers, K6, h, self.beta)
         if gravity:
             g = self.g
             for mk, mi in zip(self.markers, self.m_node):
@@ -216,17 +209,14 @@ class SparWing(WingModel):
                                                              forceVector=np.zeros(nd6)))
         self._mbs = mbs
         self._Ma = self._Da = None
-        joint_in_root = np.eye(4)
-        joint_in_root[:3, :3] = R_nr
-        m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=mount.body, localHT=mount.local_HT @ joint_in_root))
-        self._set_clamp(mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, self.markers[0]],
-                                                            constrainedAxes=[1] * 6)), joint_in_root)
+        joint, joint_in_root, m0 = root_clamp(mbs, mount, R_nr, self.markers[0])
+        self._set_clamp(joint, joint_in_root)
         self.items.update(nodes=list(self.nodes), elements=list(self.elements), ribs=list(self.ribs),
                           markers=list(self.markers), dampers=list(self.dampers), load_object=self.load_object,
                           marker_clamp=m0)
         self._ref = np.array([mbs.GetNode(nd)["referenceCoordinates"] for nd in self.nodes], float)
         self._idx = None
-        self._read_last = self._tip_last = None
+        self._read_last = self._tip_last = self._edge_rows = None
         self._tip_chord = float(chord_at(cfg, L))
         if newton_added_mass is None:
             newton_added_mass = cfg.aero.model != "none"
@@ -431,7 +421,7 @@ class SparWing(WingModel):
             W, c = self._Wb, self.strip_chord
         else:
             y = np.asarray(y_m, float).reshape(-1)
-            last = getattr(self, "_edge_rows", None)   # the stored states ask for the same stations every step
+            last = self._edge_rows       # the stored states ask for the same stations every step
             if last is None or last[0].shape != y.shape or np.any(last[0] != y):
                 self._edge_rows = last = (y.copy(), hat_matrix(y, self.s_nodes), chord_at(self.cfg, y))
             W, c = last[1], last[2]
@@ -470,9 +460,7 @@ class SparWing(WingModel):
         inertia; ribs: 1/2 m v^2 + m v.(w x r_cm) + 1/2 w.J.w about their node."""
         P, V, Wg, R, *_ = self._read(mbs, acc=False)
         Wl = np.einsum("nji,nj->ni", R, Wg)
-        v0, v1 = V[:-1], V[1:]
-        ke = 0.5 * (self.mass_per_length_spar * float(self.h @ np.sum(v0 * v0 + v0 * v1 + v1 * v1, 1)) / 3.0
-                    + float(np.sum(self.J_node * Wl * Wl)))
+        ke = line_kinetic_energy(self.h, self.mass_per_length_spar, self.J_node, V, Wl)
         r = np.einsum("nij,nj->ni", R, self.rib_com)
         ke += float(0.5 * self.rib_m @ np.sum(V * V, 1) + self.rib_m @ np.sum(V * cross(Wg, r), 1)
                     + 0.5 * np.einsum("ni,nij,nj->", Wl, self.rib_J, Wl))
@@ -485,15 +473,5 @@ class SparWing(WingModel):
         return float(self.g * (self.m_node @ P[:, 2] + self.rib_m @ (P[:, 2] + r[:, 2])))
 
     def elastic_energy(self, mbs) -> float:
-        """Sum over elements of h/2 e^T K6 e with the element's strains and curvatures (the
-        beam model's read-out)."""
-        import exudyn as exu
-
-        ot = exu.OutputVariableType
-        U = 0.0
-        for e, hk, k6 in zip(self.elements, self.h, self.K6):
-            sv = np.asarray(mbs.GetObjectOutputBody(e, ot.StrainLocal, localPosition=[0.5 * hk, 0, 0]))
-            k = np.asarray(mbs.GetObjectOutputBody(e, ot.CurvatureLocal, localPosition=[0.5 * hk, 0, 0]))
-            eps = np.array([sv[0], sv[5], sv[4], k[0], k[1], k[2]])
-            U += 0.5 * hk * float(eps @ (k6 * eps))
-        return float(U)
+        """Sum over elements of h/2 e^T K6 e (le_beam.elastic_energy)."""
+        return elastic_energy(mbs, self.elements, self.h, self.K6)
