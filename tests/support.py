@@ -14,10 +14,8 @@ def mean_and_amplitude(cfg, cols, key, n_cycles=1.0):
     return mean, 0.5 * (hi - lo)
 
 
-def quiet_static(mbs, *, relative_tolerance=1e-6, absolute_tolerance=1e-10, load_steps=1, sparse=False):
-    """Exudyn's static solve without its console output and without a solution file."""
-    solve_static(mbs, load_steps=load_steps, relative_tolerance=relative_tolerance,
-                 absolute_tolerance=absolute_tolerance, sparse=sparse)
+# Exudyn's static solve without its console output and without a solution file (the tests' name)
+quiet_static = solve_static
 
 
 def wait_for(pred, timeout, what, poll_s=0.02):

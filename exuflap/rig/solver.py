@@ -311,6 +311,8 @@ def solve_static(mbs, *, load_steps: int = 1, relative_tolerance: float = 1e-6,
     (static checks of the wing models; ``sparse``: Eigen's sparse solver for large plates)."""
     import exudyn as exu
 
+    from .wings.base import quiet_exudyn
+
     ss = exu.SimulationSettings()
     ss.solution.file.write = False
     ss.staticSolver.newton.relativeTolerance = relative_tolerance
@@ -318,8 +320,5 @@ def solve_static(mbs, *, load_steps: int = 1, relative_tolerance: float = 1e-6,
     ss.staticSolver.numberOfLoadSteps = load_steps
     if sparse:
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    exu.config.printToConsole = False
-    try:
+    with quiet_exudyn():
         mbs.SolveStatic(ss)
-    finally:
-        exu.config.printToConsole = True

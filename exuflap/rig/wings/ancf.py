@@ -268,6 +268,7 @@ class ANCFWing(WingModel):
         self._mbs = mbs
         self._idx = None
         self._edge_rows_last = None
+        self._M = self._TM = None        # the plate's mass matrix and T^T M (_mass_sums), on first use
         # Newton's matrix: the air's apparent mass and circulatory damping (module docstring), for
         # skins not much heavier than the air they move
         rho, c_s = cfg.flow.density_kg_m3, self.strip_chord
@@ -409,7 +410,7 @@ class ANCFWing(WingModel):
 
     def _mass_sums(self, mbs):
         """T^T M (3, n coords) of the wing's plate coordinates (module docstring), once."""
-        if getattr(self, "_TM", None) is None:
+        if self._TM is None:
             self._index(mbs)
             M = plate_mass_matrix(self.cfg.wing, self.cfg.structure)
             T = np.zeros((len(self._all_idx), 3))
