@@ -93,6 +93,7 @@ class StripCoupling:
         self.induced = self.strip_set.lifting_line is not None
         self._n_post = -1
         self._checked = False
+        self._groups = None
         # Half rig: one wing stands for two (mirror symmetry) in lift and thrust.
         self.mirror_factor = 2.0 if nw == 1 else 1.0
         mode = self.cfg.solver.coupling
@@ -257,11 +258,11 @@ class StripCoupling:
         # without the lifting line): modes that reach no common modal force share a copy
         # (grouped differences, the same derivatives from fewer copies); else one mode a copy.
         local = not self.induced and all(LOCAL_MODES in w.capabilities for w in wings)
-        reach = wings[0].mode_reach() if local else None
         if local:
-            if self._groups is None or self._groups[0].shape != reach.shape or np.any(self._groups[0] != reach):
+            if self._groups is None:     # the wings' hat layout: fixed for the run
+                reach = wings[0].mode_reach()
                 self._groups = (reach, mode_groups(reach))
-            groups = self._groups[1]
+            reach, groups = self._groups
         else:
             groups = [[j] for j in range(nm)]
         rows = list(X)
