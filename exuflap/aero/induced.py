@@ -72,14 +72,7 @@ class Influence:
             if len(self._factors) >= 4:       # mean and oscillation, attached and weighted
                 self._factors.pop(next(iter(self._factors)))
             got = self._factors[key] = _factorize(self.collocation, gain)
-        lu, piv, cplx = got
-        if cplx or np.iscomplexobj(rhs):
-            x, info = lapack.zgetrs(lu if cplx else lu.astype(complex), piv, np.asarray(rhs, dtype=complex))
-        else:
-            x, info = lapack.dgetrs(lu, piv, np.asarray(rhs, dtype=float))
-        if info != 0:   # pragma: no cover - getrs fails only on bad arguments
-            raise np.linalg.LinAlgError(f"induced.solve: getrs info {info}")
-        return x
+        return _substitute(got, rhs)
 
 
 class Horseshoes:
@@ -295,11 +288,19 @@ def solve(a, gain, rhs):
     a (n,n) influence (1/m); gain (n,) real or complex; rhs (n,) or (n, k): k right-hand sides
     share one LU factorization (LAPACK getrf/getrs).
     """
-    lu, piv, cplx = _factorize(a, gain)
+    return _substitute(_factorize(a, gain), rhs)
+
+
+def _substitute(factors, rhs):
+    """The solution of a factorized lifting-line system (LAPACK getrs) for ``rhs`` (n,) or (n, k);
+    a real factorization with a complex rhs is promoted."""
+    lu, piv, cplx = factors
     if cplx or np.iscomplexobj(rhs):
-        x, _ = lapack.zgetrs(lu.astype(complex, copy=False), piv, np.asarray(rhs, dtype=complex))
+        x, info = lapack.zgetrs(lu.astype(complex, copy=False), piv, np.asarray(rhs, dtype=complex))
     else:
-        x, _ = lapack.dgetrs(lu, piv, np.asarray(rhs, dtype=float))
+        x, info = lapack.dgetrs(lu, piv, np.asarray(rhs, dtype=float))
+    if info != 0:   # pragma: no cover - getrs fails only on bad arguments
+        raise np.linalg.LinAlgError(f"induced.solve: getrs info {info}")
     return x
 
 
