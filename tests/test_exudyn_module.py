@@ -23,11 +23,13 @@ def _cpu_has_avx2():
         return False
 
 
-def _probe(env_module):
+def _probe(env_module, first=""):
+    """stdout of a fresh interpreter that imports ``first``, then exuflap.rig, and prints the
+    module's name; EXUDYN_MODULE set to ``env_module`` (None: unset)."""
     env = {k: v for k, v in os.environ.items() if k != "EXUDYN_MODULE"}
     if env_module is not None:
         env["EXUDYN_MODULE"] = env_module
-    code = "import exuflap.rig; from exuflap.rig import exudyn_module as m; print(m.name())"
+    code = f"{first}import exuflap.rig; from exuflap.rig import exudyn_module as m; print(m.name())"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return out.stdout
 
@@ -39,10 +41,7 @@ def test_fast_module_by_default_and_no_notice_on_stdout():
 
 
 def test_a_script_that_imported_exudyn_first_keeps_its_module():
-    env = {k: v for k, v in os.environ.items() if k != "EXUDYN_MODULE"}
-    code = "import exudyn, exuflap.rig; from exuflap.rig import exudyn_module as m; print(m.name())"
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.strip().splitlines()[-1] == "exudynCPP"
+    assert _probe(None, first="import exudyn; ").strip().splitlines()[-1] == "exudynCPP"
 
 
 def test_checked_module_gives_the_same_load_cells(tmp_path):
