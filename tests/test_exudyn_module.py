@@ -25,11 +25,12 @@ def _cpu_has_avx2():
 
 def _probe(env_module, first=""):
     """stdout of a fresh interpreter that imports ``first``, then exuflap.rig, and prints the
-    module's name; EXUDYN_MODULE set to ``env_module`` (None: unset)."""
+    compiled module exuflap reports (``exuflap.versions()``, summary.json's read-out);
+    EXUDYN_MODULE set to ``env_module`` (None: unset)."""
     env = {k: v for k, v in os.environ.items() if k != "EXUDYN_MODULE"}
     if env_module is not None:
         env["EXUDYN_MODULE"] = env_module
-    code = f"{first}import exuflap.rig; from exuflap.rig import exudyn_module as m; print(m.name())"
+    code = f"{first}import exuflap.rig, exuflap; print(exuflap.versions()['exudyn_module'])"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return out.stdout
 

@@ -14,7 +14,7 @@ unless the user has chosen:
 
 Exudyn picks the checked module itself where the CPU lacks AVX2. Its import notice ("Imported
 exudyn fast version without range checks") is kept off stdout, which a command's output owns;
-:func:`name` tells which module is running (benchmarks print it).
+``exuflap --version`` and summary.json's ``versions.exudyn_module`` tell which module ran.
 """
 from __future__ import annotations
 
@@ -34,14 +34,6 @@ def select() -> None:
         sys.exudynFast = True
     with contextlib.redirect_stdout(_NOTICE):
         import exudyn  # noqa: F401
-
-
-def name() -> str:
-    """'exudynCPPfast' or 'exudynCPP' (or 'not imported')."""
-    exu = sys.modules.get("exudyn")
-    if exu is None:
-        return "not imported"
-    return "exudynCPPfast" if getattr(exu, "_compiledModuleName", "") == "exudynCPPfast" else "exudynCPP"
 
 
 @contextlib.contextmanager
