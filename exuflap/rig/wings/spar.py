@@ -44,7 +44,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ...aero.sections import SectionState
+from ...aero.sections import SectionState, row_cross
 from ...errors import UserError
 from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
                    chord_twist_deg, hat_matrix, strip_widths)
@@ -52,7 +52,7 @@ from .le_beam import (add_le_beam, corotating_dampers, elastic_energy, line_kine
                       node_axes_in_root, root_clamp)
 from .modes import clamped_ode2_modes, mode_list
 from .section import spar_tube
-from .spar_kinematics import cross, rotation_matrices, sections, sparse_container, unit
+from .spar_kinematics import rotation_matrices, sections, sparse_container, unit
 from .spar_section import chord_at, first_frequency_estimate, section_stiffness, skin_piece
 
 __all__ = ["SparWing", "chord_at", "section_stiffness", "skin_piece"]
@@ -217,6 +217,7 @@ class SparWing(WingModel):
         self._ref = np.array([mbs.GetNode(nd)["referenceCoordinates"] for nd in self.nodes], float)
         self._idx = None
         self._read_last = self._tip_last = self._edge_rows = None
+        self._pack = None               # section_states' stacked indices of the wings (on the first wing)
         self._tip_chord = float(chord_at(cfg, L))
         if newton_added_mass is None:
             newton_added_mass = cfg.aero.model != "none"
@@ -233,7 +234,7 @@ class SparWing(WingModel):
         X = self._Wb @ np.hstack([R[:, :, 1], R[:, :, 2]])
         e_c = unit(-self.side * X[:, 0:3])
         e_n = unit(X[:, 3:6])
-        rxn = cross(0.5 * self.strip_chord[:, None] * e_c, e_n)      # mid-chord arm x normal
+        rxn = row_cross(0.5 * self.strip_chord[:, None] * e_c, e_n)      # mid-chord arm x normal
         G = np.einsum("sk,si->ski", self._Wb, np.hstack([e_n, rxn @ R[0]]))   # (strip, node, 6)
         G = G.reshape(self.n, -1)
         return (G.T * ma) @ G, (G.T * da) @ G
@@ -297,7 +298,7 @@ class SparWing(WingModel):
         read once, the nodes of all wings stacked, a block-diagonal interpolation matrix."""
         wings = list(wings)
         key = tuple(id(w) for w in wings)
-        pack = getattr(wings[0], "_pack", None)     # kept by the first wing: lives as long as the wings
+        pack = wings[0]._pack     # kept by the first wing: lives as long as the wings
         if pack is None or pack[0] != key:
             from scipy.linalg import block_diag
 
@@ -328,7 +329,7 @@ class SparWing(WingModel):
     def _generalized_forces(self, f_le, f_te, R, e_c):
         """(6 (ne+1),) node forces (global) and moments (node axes) of the strip point forces."""
         NF = self._Wb_T @ (f_le + f_te)
-        NM = self._Wb_T @ cross(self.strip_chord[:, None] * e_c, f_te)
+        NM = self._Wb_T @ row_cross(self.strip_chord[:, None] * e_c, f_te)
         return np.hstack([NF, np.matmul(NM[:, None, :], R)[:, 0, :]]).ravel()
 
     def apply_strip_loads(self, mbs, f_le, f_te, *, same_iterate=False):
@@ -356,7 +357,7 @@ class SparWing(WingModel):
         out[:n] = np.hstack([st.p_le, st.v_le, st.a_le])
         out[n:2 * n] = np.hstack([st.p_te, st.v_te, st.a_te])
         out[2 * n:, 0:3] = self.side * e_p
-        out[2 * n:, 3:6] = self.side * cross(om, e_p)
+        out[2 * n:, 3:6] = self.side * row_cross(om, e_p)
         self._rows = (e_c, e_p, om, R[1:, :, 2].copy(), R[1:, :, 0].copy())
         return out
 
@@ -369,15 +370,15 @@ class SparWing(WingModel):
         r = self.strip_chord[:, None] * e_c
         w = self._Wb[:, 1:].T[:, :, None] * dq          # (ne, n, 1)
         dn, da = w * nk[:, None, :], w * sk[:, None, :]
-        dar = cross(da, r[None])
+        dar = row_cross(da, r[None])
         d_vel = np.zeros((2 * ne, 3 * n, 9))
         d_acc = np.zeros((2 * ne, 3 * n, 9))
         d_acc[0::2, :n, 6:9] = d_acc[0::2, n:2 * n, 6:9] = dn
         d_vel[0::2, :n, 3:6] = d_vel[0::2, n:2 * n, 3:6] = dn
         d_acc[1::2, n:2 * n, 6:9] = dar
         d_vel[1::2, n:2 * n, 3:6] = dar
-        d_vel[1::2, n:2 * n, 6:9] = cross(da, cross(om, r)[None]) + cross(om[None], dar)
-        d_vel[1::2, 2 * n:, 3:6] = self.side * cross(da, e_p[None])
+        d_vel[1::2, n:2 * n, 6:9] = row_cross(da, row_cross(om, r)[None]) + row_cross(om[None], dar)
+        d_vel[1::2, 2 * n:, 3:6] = self.side * row_cross(da, e_p[None])
         return d_vel, d_acc
 
     def modal_force(self, f_le, f_te, R=None):
@@ -399,7 +400,7 @@ class SparWing(WingModel):
         e_c, e_p, om, nk, sk = self._rows
         W = self._Wb_T[1:]
         NF = np.matmul(W, f_le + f_te)
-        NM = np.matmul(W, cross(self.strip_chord[:, None] * e_c, f_te))
+        NM = np.matmul(W, row_cross(self.strip_chord[:, None] * e_c, f_te))
         Q = np.empty(NF.shape[:-2] + (2 * self.ne,))
         Q[..., 0::2] = np.einsum("...ij,ij->...i", NF, nk)
         Q[..., 1::2] = np.einsum("...ij,ij->...i", NM, sk)
@@ -453,7 +454,7 @@ class SparWing(WingModel):
         motion linearly, so this is its exact momentum rate) + each rib's m a_cm."""
         P, V, Wg, R, A, AL, *_ = self._read(mbs)
         r = np.einsum("nij,nj->ni", R, self.rib_com)
-        return self.m_node @ A + self.rib_m @ (A + cross(AL, r) + cross(Wg, cross(Wg, r)))
+        return self.m_node @ A + self.rib_m @ (A + row_cross(AL, r) + row_cross(Wg, row_cross(Wg, r)))
 
     def kinetic_energy(self, mbs) -> float:
         """Spar: m' h/3 (v0^2 + v0.v1 + v1^2) per element (linear interpolation) + lumped rotary
@@ -462,7 +463,7 @@ class SparWing(WingModel):
         Wl = np.einsum("nji,nj->ni", R, Wg)
         ke = line_kinetic_energy(self.h, self.mass_per_length_spar, self.J_node, V, Wl)
         r = np.einsum("nij,nj->ni", R, self.rib_com)
-        ke += float(0.5 * self.rib_m @ np.sum(V * V, 1) + self.rib_m @ np.sum(V * cross(Wg, r), 1)
+        ke += float(0.5 * self.rib_m @ np.sum(V * V, 1) + self.rib_m @ np.sum(V * row_cross(Wg, r), 1)
                     + 0.5 * np.einsum("ni,nij,nj->", Wl, self.rib_J, Wl))
         return ke
 

@@ -7,17 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...aero.sections import SectionState
-
-
-def cross(a, b):
-    """Row-wise cross product with broadcasting (a few rows: several x faster than np.cross)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+from ...aero.sections import SectionState, row_cross
 
 
 def unit(v):
+    # einsum, not base.unit's np.linalg.norm: ~15 % less per call on the residual path (they differ
+    # in the last bit, so the spar wing keeps its own)
     return v / np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
 
 
@@ -54,12 +49,12 @@ def sections(P, V, Wg, R, A, AL, W, side, chord):
     en = X[:, 6]
     e_n = unit(en - np.einsum("ij,ij->i", en, e_c)[:, None] * e_c)
     # omega x e_c, alpha x e_c, e_n x e_c in one product
-    C = cross(np.concatenate([X[:, 3:5], e_n[:, None]], 1), e_c[:, None])
+    C = row_cross(np.concatenate([X[:, 3:5], e_n[:, None]], 1), e_c[:, None])
     c = chord[:, None]
     wr = c * C[:, 0]
     e_p = C[:, 2]
     om = X[:, 3]
-    ar = c * C[:, 1] + cross(om, wr)
+    ar = c * C[:, 1] + row_cross(om, wr)
     rates = np.einsum("nkj,nj->kn", X[:, 3:5], e_p)
     st = SectionState(p_le=pm, v_le=vm, a_le=am, e_c=e_c, e_n=e_n, theta_dot=rates[0], theta_ddot=rates[1],
                       p_te=pm + c * e_c, v_te=vm + wr, a_te=am + ar)
