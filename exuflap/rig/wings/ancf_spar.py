@@ -2,7 +2,7 @@
 
 A chain of ``ObjectBeamGeometricallyExact`` on ``NodeRigidBodyRotVecLG`` nodes at the plate's
 LE nodes (one element per plate element along the span). The tube's section is the spar
-model's tube part (:func:`exuflap.rig.wings.spar_section.section_stiffness` without the skin, the same
+model's tube part (:func:`exuflap.rig.wings.spar_section.tube_stiffness`, with the same
 :data:`~exuflap.rig.wings.spar_section.AXIAL_STIFFNESS_FACTOR` on its axial stiffness, so the spar
 model and this wing carry the same tube); its mass is on its axis. Each beam node from the
 second on is tied to its plate LE node by a 6-axis ``ObjectJointGeneric`` (position and the
@@ -17,7 +17,7 @@ import numpy as np
 from .section import spar_tube
 from .le_beam import (add_le_beam, corotating_dampers, elastic_energy, line_kinetic_energy, lumped_masses,
                       node_axes_in_root, root_clamp)
-from .spar_section import AXIAL_STIFFNESS_FACTOR
+from .spar_section import AXIAL_STIFFNESS_FACTOR, tube_stiffness
 
 
 class LeadingEdgeSpar:
@@ -32,9 +32,7 @@ class LeadingEdgeSpar:
         self.h = h = np.diff(s_n)
         a_s, i_s = tube.area, tube.second_moment
         self.R_nr = R_nr = node_axes_in_root(side)
-        e, g = spar.youngs_modulus_pa, spar.shear_modulus_pa
-        self.k6 = k6 = np.array([e * a_s * AXIAL_STIFFNESS_FACTOR, 0.5 * g * a_s, 0.5 * g * a_s, g * 2.0 * i_s,
-                                 e * i_s, e * i_s])
+        self.k6 = k6 = tube_stiffness(spar) * np.array([AXIAL_STIFFNESS_FACTOR, 1.0, 1.0, 1.0, 1.0, 1.0])
         self.mass_per_length = ms = spar.density_kg_m3 * a_s
         self.nodes, self.elements, self.markers = add_le_beam(
             mbs, mount, side, s_n, [k6] * len(h), ms, spar.density_kg_m3 * np.diag([2.0 * i_s, i_s, i_s]),

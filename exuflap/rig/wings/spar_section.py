@@ -31,22 +31,32 @@ def chord_at(cfg, y_m) -> np.ndarray:
     return np.asarray(cfg.wing.shape.chord(np.asarray(y_m, float)), float)
 
 
+def tube_stiffness(spar) -> np.ndarray:
+    """(6,) diagonal section stiffness ``(E A, G A/2, G A/2, G J, E I, E I)`` of the tube
+    ``spar`` (``wing.structure.spar``) alone, J = 2 I, without :data:`AXIAL_STIFFNESS_FACTOR`;
+    zeros without a tube. The tube part of :func:`section_stiffness`, and the ANCF wing's LE tube
+    (ancf_spar), so both models carry the same tube."""
+    tube = spar_tube(spar)
+    a_s, i_s = (tube.area, tube.second_moment) if tube is not None else (0.0, 0.0)
+    e, g = spar.youngs_modulus_pa, spar.shear_modulus_pa
+    return np.array([e * a_s, 0.5 * g * a_s, 0.5 * g * a_s, g * 2.0 * i_s, e * i_s, e * i_s])
+
+
 def section_stiffness(cfg, chord) -> np.ndarray:
     """(m, 6) diagonal beam-section stiffness ``(EA, kGA_y, kGA_z, GJ, EI_flap, EI_edge)`` of the
-    spar model at local chords ``chord`` (module docstring: the issue's law for GJ and EI_flap)."""
-    w = cfg.wing
-    sp, p = w.structure.spar, w.structure.plate
-    tube = spar_tube(sp)
-    a_s, i_s = (tube.area, tube.second_moment) if tube is not None else (0.0, 0.0)
+    spar model at local chords ``chord`` (module docstring: the issue's law for GJ and EI_flap):
+    :func:`tube_stiffness` plus the skin's."""
+    p = cfg.wing.structure.plate
+    k = tube_stiffness(cfg.wing.structure.spar)
     c = np.atleast_1d(np.asarray(chord, float))
     t, e = p.thickness_m, p.youngs_modulus_pa
     g = plate_shear_modulus(p)
     d = e * t ** 3 / (12.0 * (1.0 - p.poisson_ratio ** 2))
-    ea = (sp.youngs_modulus_pa * a_s + e * t * c) * AXIAL_STIFFNESS_FACTOR
-    ga = 0.5 * sp.shear_modulus_pa * a_s + (5.0 / 6.0) * g * t * c
-    gj = sp.shear_modulus_pa * 2.0 * i_s + g * c * t ** 3 / 3.0
-    ei_flap = sp.youngs_modulus_pa * i_s + d * c
-    ei_edge = sp.youngs_modulus_pa * i_s + e * t * c ** 3 / 12.0
+    ea = (k[0] + e * t * c) * AXIAL_STIFFNESS_FACTOR
+    ga = k[1] + (5.0 / 6.0) * g * t * c
+    gj = k[3] + g * c * t ** 3 / 3.0
+    ei_flap = k[4] + d * c
+    ei_edge = k[5] + e * t * c ** 3 / 12.0
     return np.stack([ea, ga, ga, gj, ei_flap, ei_edge], -1)
 
 
