@@ -359,7 +359,7 @@ class ANCFWing(WingModel):
         """M q_tt + D q_t of the added matrices into the load object's force vector (they cancel
         in the residual: only the iteration matrix gains them); the matrices are rebuilt when a
         strip's normal has turned more than ~5 deg since they were built."""
-        q, qt, qtt = self._edges(mbs)
+        q = self._edges(mbs, acc=False)[0]          # positions only: the rates are the object's own
         nn2 = 2 * (self.ns + 1)
         d = self._W @ (q[nn2:] - q[:nn2])           # TE - LE of the strips
         tan = self._D @ (q[:nn2] + q[nn2:])
