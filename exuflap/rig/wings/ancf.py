@@ -56,7 +56,7 @@ from .section import euler_bernoulli_frequencies, spar_tube
 
 # coordinates of a NodePointSlope12 node: position, slope along x (chord), slope along y (span)
 NODE_COORDS = 9
-# Measured peak RSS of a run with the default 10 x 3 mesh: ~70 MB; the per-element share
+# Measured peak RSS of a run with the 10 x 3 mesh: ~70 MB; the per-element share
 # (the system's sparse Jacobian and the element data) is an upper estimate from 10 x 3 .. 20 x 6.
 _BYTES_PER_ELEMENT = 400_000
 MAX_ELEMENT_ASPECT = 20.0
@@ -124,9 +124,9 @@ class ANCFWing(WingModel):
     # four times the steps with the Jacobian kept over several steps cost ~5x less
     # (docs/validation.md section 9, measured table).
     # (solver.jacobian_iterations = 20, solver.jacobian_contractivity = 0.9 keep the Jacobian
-    # longer: 0.44 instead of 0.80 Jacobians per step, a quarter less wall time, but Newton then
-    # stops farther from the solution: load cell = aero + inertial to 6e-3 of the peak instead
-    # of 1e-3; not the default)
+    # longer: 0.59 instead of 1.0 Jacobians per step, 7 % less wall time on the fast Exudyn
+    # module, but Newton then stops farther from the solution: load cell = aero + inertial to
+    # 6e-3 of the peak instead of 1.2e-3; not the default, docs/validation.md section 9)
     solver_defaults = MappingProxyType({"step_s": 0.0009765625})
 
     # -- class level ----------------------------------------------------------------------
