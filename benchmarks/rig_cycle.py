@@ -8,8 +8,9 @@ implicit coupling, ``solver.step_s``) and the variants lifting line (``aero.indu
 iterative coupling, beam wing, half rig, the prescribed rigid analysis (``structure.model =
 'none'``, no Exudyn), the default without the stored states (``output.states = false``) and the
 spar-and-film wing (``spar-film``: wings/rect-ar558-spar-film.toml, ``structure.model = 'spar'``,
-its model's default numerics; ``spar-film-1ms``: its earlier ones, 1 ms and regime re-solves)
-and the default plate wing as the ANCF plate (``ancf``, its model's 1/1024 s step; not in the
+its model's default numerics; ``spar-film-1ms``: its earlier ones, 1 ms and regime re-solves),
+the air-off floors ``no-air`` and ``spar-film-no-air`` (``aero.model = 'none'``: Exudyn's own work
+and the recorder, no strip loads; not in the default list) and the default plate wing as the ANCF plate (``ancf``, its model's 1/1024 s step; not in the
 default list: ``--variants default,ancf``), then
   {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder /
                                              stored-states recorder,
@@ -81,6 +82,8 @@ def variants(RunConfig, root="."):
         "beam": _replace(d, structure={"model": "beam"}),
         "half": _replace(d, rig={"layout": "half"}),
         "prescribed": _replace(d, structure={"model": "none"}),
+        # the default with the air off: Exudyn's own work and the recorder (see spar-film-no-air)
+        "no-air": _replace(d, aero={"model": "none"}),
         # the default without the stored states (output.states): the recording's cost
         "no-states": _replace(d, output={"states": False}),
         # span-load-aware induced velocity (mst-spec 10) on the default case
@@ -88,6 +91,9 @@ def variants(RunConfig, root="."):
         # the earlier default numerics (1 ms step, Newton tolerance 1e-6), for before/after
         "step-1ms-tol1e-6": _replace(d, solver={"step_s": 1e-3, "relative_tolerance": 1e-6}),
         "spar-film": spar,
+        # the same rig and wing with the air off (aero.model 'none': no strip loads, no Python
+        # in the residual): the floor that Exudyn's own work and the recorder set per cycle
+        "spar-film-no-air": _replace(spar, aero={"model": "none"}),
         # the spar wing's earlier default numerics (1 ms step, up to 20 regime re-solves a step)
         "spar-film-1ms": _replace(spar, solver={"step_s": 1e-3, "max_iterations": 20}),
         # the same plate wing as the geometrically nonlinear ANCF plate (issue 13), at its model's

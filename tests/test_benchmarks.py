@@ -48,6 +48,20 @@ def test_rig_cycle_benchmark_lines_and_work_counters():
     assert 2.0 < prof["evaluations_per_step"] < 15.0 and 0.0 <= prof["resolves_per_step"] < 1.0
 
 
+def test_rig_cycle_no_air_variants_are_the_floor_without_strip_loads():
+    """The air-off variants (the floor of Exudyn's own work and the recorder): no strip
+    evaluation at all, so the coupling's and the kernel's shares are 0 and Exudyn's is most."""
+    rows = _lines("rig_cycle.py", "--variants", "no-air,spar-film-no-air", "--repeat", "1", "--cycles", "1.5",
+                  "--no-accuracy", "--profile-variant", "spar-film-no-air")
+    var = {r["variant"]: r for r in rows if r["benchmark"] == "rig_cycle"}
+    assert set(var) == {"no-air", "spar-film-no-air"}
+    assert var["spar-film-no-air"]["structure"] == "spar" and var["no-air"]["structure"] == "ffrf"
+    prof = next(r for r in rows if r["benchmark"] == "rig_cycle_profile")
+    assert prof["variant"] == "spar-film-no-air" and prof["evaluations_per_step"] == 0.0
+    assert prof["share_coupling_adapter"] == 0.0 and prof["share_kernel"] == 0.0
+    assert prof["share_exudyn"] > 0.5
+
+
 def test_rig_cycle_spar_accuracy_is_a_multi_cycle_mean():
     """The spar wing's accuracy line (tiny settings: 4 cycles, a 2 ms reference): the mean over
     cycles 3..N with the standard errors of both runs' cycle means, against the 0.5 % tolerance;
