@@ -165,9 +165,10 @@ def test_failed_simulation_keeps_an_existing_folder(tmp_path, monkeypatch, capsy
 
 
 def test_real_divergence_exit_1(tmp_path, monkeypatch, capsys):
-    """A rigid-wing rig run with an absurd step (a quarter cycle) fails in Exudyn's Newton solver."""
+    """A beam-wing rig run with an absurd step (a quarter cycle) fails in Exudyn's Newton solver
+    (the rigid wing no longer does: on the Lie-group link nodes the rig converges even there)."""
     monkeypatch.chdir(tmp_path)
-    rc = main(["run", "--set", "structure.model=rigid", "--set", "solver.step_s=0.0625", "--set", "solver.cycles=1",
+    rc = main(["run", "--set", "structure.model=beam", "--set", "solver.step_s=0.0625", "--set", "solver.cycles=1",
                "--set", "solver.max_iterations=2", "--no-plots", "--out", "o"])
     err = capsys.readouterr().err
     assert rc == 1, f"the rig solver must fail on a quarter-cycle step (exit {rc}): {err}"

@@ -344,7 +344,7 @@ DIVERGING = [
     ("a 1e6 m link", ["rig.ground_length_m=1e6", "rig.synthesis=extremes"],
      ["non-physical inputs: rig.ground_length_m = 1e+06 m"],
      ["solver.step_s"]),
-    ("a step too large", ["structure.model=rigid", "solver.step_s=0.0625", "solver.max_iterations=2"],
+    ("a step too large", ["structure.model=beam", "solver.step_s=0.0625", "solver.max_iterations=2"],
      ["Newton iterations did not converge", "solver.step_s (0.0625 s)"], ["non-physical"]),
 ]
 

@@ -16,6 +16,7 @@ from exuflap.errors import SimulationError
 from exuflap.rig.crank_rocker import CrankRocker
 from exuflap.rig.solver import simulate_rig, strip_stations
 from exuflap.rig.stand import build_rig, rot_y, sinusoid_schedule
+from exuflap.rig.wings.base import body_initial_frame
 
 F = 4.0
 OMEGA = 2 * math.pi * F
@@ -37,13 +38,11 @@ class StandInWing:
         p = cfg.wing.structure.plate
         self.mass_kg = m = p.density_kg_m3 * p.thickness_m * c * L
         self.g = cfg.structure.gravity_m_s2
-        node = mbs.GetNode(mbs.GetObject(root_body)["nodeNumber"])
-        q = np.asarray(node["referenceCoordinates"], float)
-        Rb = np.asarray(rbu.EulerParameters2RotationMatrix(q[3:7]))
+        pb, Rb, _, _ = body_initial_frame(mbs, root_body)    # the rocker's node, whatever its type
         HT = np.asarray(root_HT, float)
         R = Rb @ HT[:3, :3]
         r_cm = np.array([c / 2, side * L / 2, 0.0])
-        p_cm = q[:3] + Rb @ HT[:3, 3] + R @ r_cm
+        p_cm = pb + Rb @ HT[:3, 3] + R @ r_cm
         self.J = np.diag([m * L * L / 12, m * c * c / 12, m * (c * c + L * L) / 12])
         self.node = mbs.AddNode(ii.NodeRigidBodyEP(referenceCoordinates=list(p_cm)
                                                    + list(rbu.RotationMatrix2EulerParameters(R))))

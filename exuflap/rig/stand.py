@@ -12,7 +12,7 @@
 * **Mechanism** (``motion.drive = 'crank-rocker'``, geometry from
   :class:`~exuflap.rig.crank_rocker.CrankRocker`): per side a crank, a coupler and a rocker, each an
   ``ObjectRigidBody`` (square bar ``rig.link_section_m``, density ``rig.link_density_kg_m3``) on a
-  ``NodeRigidBodyEP`` at its centre of mass. Joints without redundant constraints: the rocker hinge
+  ``NodeRigidBodyRotVecLG`` at its centre of mass (the stand's node too: see :func:`_rigid_node`). Joints without redundant constraints: the rocker hinge
   and the crank-coupler pin are 5-axis revolutes (``ObjectJointGeneric`` [1,1,1,1,1,0], joint z =
   flapping axis); the coupler-rocker pin constrains only the two in-plane translations
   ([0,1,1,0,0,0]), so the undriven mechanism has exactly 1 DOF per side.
@@ -100,7 +100,7 @@ def _angle_about_x(R_rel):
 
 @dataclass
 class LinkBody:
-    """A rigid link (square bar) on a NodeRigidBodyEP at its centre of mass."""
+    """A rigid link (square bar) on a NodeRigidBodyRotVecLG at its centre of mass."""
 
     name: str
     node: int
@@ -137,10 +137,22 @@ class LinkBody:
         return p + self.ends_local @ self.rotation(mbs).T
 
 
+def _rigid_node(mbs, position, R):
+    """A rigid-body node at rest at ``position`` with rotation ``R``: NodeRigidBodyRotVecLG (Lie
+    group: no algebraic equation per node). With Euler-parameter nodes the crank-rocker's Newton
+    iterations stalled at the second iterate of every step (contraction ~0.9, wind off and with
+    full Newton alike; the LG nodes' ~0.06), one residual evaluation more a step
+    (docs/validation.md section 4); exudyn-notes 4 measured the same on the beam wing."""
+    import exudyn.itemInterface as ii
+    from exudyn import rigidBodyUtilities as rbu
+
+    rv = rbu.RotationMatrix2RotationVector(np.asarray(R, float))
+    return mbs.AddNode(ii.NodeRigidBodyRotVecLG(referenceCoordinates=list(np.asarray(position, float)) + list(rv)))
+
+
 def _add_bar(mbs, name, p0, p1, R_body, cfg, gravity, *, extra_mass=None):
     """Square bar from p0 to p1 (global) as a rigid body with body rotation R_body."""
     import exudyn.itemInterface as ii
-    from exudyn import rigidBodyUtilities as rbu
 
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     L = float(np.linalg.norm(p1 - p0))
@@ -152,8 +164,7 @@ def _add_bar(mbs, name, p0, p1, R_body, cfg, gravity, *, extra_mass=None):
     J = i_ax * np.outer(u, u) + i_perp * (np.eye(3) - np.outer(u, u))
     com = 0.5 * (p0 + p1)
     ends_local = (np.array([p0, p1]) - com) @ R_body
-    node = mbs.AddNode(ii.NodeRigidBodyEP(
-        referenceCoordinates=list(com) + list(rbu.RotationMatrix2EulerParameters(R_body))))
+    node = _rigid_node(mbs, com, R_body)
     body = mbs.AddObject(ii.ObjectRigidBody(
         nodeNumber=node, mass=m, inertia=[J[0, 0], J[1, 1], J[2, 2], J[1, 2], J[0, 2], J[0, 1]],
         visualization=ii.VObjectRigidBody(graphicsData=drawing.bar_graphics(*ends_local, s))))
@@ -432,7 +443,6 @@ def build_rig(mbs, cfg, strip_y, *, add_wing=None) -> Rig:
     :func:`exuflap.rig.wings.add_wing` (default: that function).
     """
     import exudyn.itemInterface as ii
-    from exudyn import rigidBodyUtilities as rbu
 
     if add_wing is None:
         from .wings import add_wing
@@ -465,8 +475,7 @@ def build_rig(mbs, cfg, strip_y, *, add_wing=None) -> Rig:
     pivots = [rig_point(side, *mech.pivot) for side in sides] if mech is not None and not mech.is_steady else []
     outline = drawing.stand_segments(R_rig, hinge, pivots)
     o_ground = mbs.AddObject(ii.ObjectGround())
-    n_stand = mbs.AddNode(ii.NodeRigidBodyEP(referenceCoordinates=[0.0, 0.0, 0.0]
-                                             + list(rbu.RotationMatrix2EulerParameters(R_rig))))
+    n_stand = _rigid_node(mbs, np.zeros(3), R_rig)
     stand = mbs.AddObject(ii.ObjectRigidBody(
         nodeNumber=n_stand, mass=_STAND_MASS_KG, inertia=[_STAND_INERTIA] * 3 + [0.0] * 3,
         visualization=ii.VObjectRigidBody(graphicsData=drawing.stand_graphics(outline @ R_rig, cfg.rig.link_section_m))))
