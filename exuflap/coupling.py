@@ -107,9 +107,11 @@ class StripCoupling:
             rig.add_post_newton(self._post_newton_iterative)
         self.aero_jacobian = (self.use_aero_jacobian and mode == "implicit" and nw > 0
                               and all(MODAL_AERO_JACOBIAN in w.capabilities for w in self.wings))
-        # refreshed every 1/25 flap cycle (10 steps at 1 ms, 4 at 2.5 ms): the derivatives
-        # follow the motion slowly, and each refresh costs about two residual evaluations
-        self.aero_jacobian_every = max(1, int(round(self.cfg.period_s / 25.0 / self.cfg.solver.step_s)))
+        # refreshed every 1/12 flap cycle (5 steps at the default 1/256 s, 21 at 1 ms): the
+        # derivatives follow the motion slowly, and each refresh costs a few residual
+        # evaluations (1/25 cycle gave 1 % fewer Newton iterations on the default case and the
+        # same on the spar wing, at 5 % more time a cycle: docs/validation.md section 4)
+        self.aero_jacobian_every = max(1, int(round(self.cfg.period_s / 12.0 / self.cfg.solver.step_s)))
         if self.aero_jacobian:
             rig.add_post_step(self._update_aero_jacobian)
         # Loads at t = 0: steady start of the filter (y = alpha_tot) and the solver's first guess.
@@ -242,7 +244,7 @@ class StripCoupling:
         # Finite-difference derivatives of every wing's modal strip-load forces with respect to
         # its modal accelerations and velocities, at the accepted state with its regimes held,
         # for Newton's iteration matrix of the next step (WingModel capability
-        # "modal_aero_jacobian": strip_rows, mode_row_changes, modal_force, set_aero_matrices). One
+        # "modal_aero_jacobian": strip_rows, mode_row_changes, modal_forces, set_aero_matrices). One
         # kernel call: copy k of all strips has the modes of group k of every wing perturbed.
         self._n_post += 1
         if self._n_post % self.aero_jacobian_every:
@@ -297,10 +299,7 @@ class StripCoupling:
         for k, g in enumerate(groups):
             group_of[g] = k
         for i, w in enumerate(wings):
-            if local:
-                Q = w.modal_forces(f_le[:, i], f_te[:, i])
-            else:
-                Q = np.array([w.modal_force(f_le[c, i], f_te[c, i]) for c in range(ncp)])
+            Q = w.modal_forces(f_le[:, i], f_te[:, i])         # all copies at once
             # column j: the change of the copy that moved mode j, where mode j reaches
             M = -(Q[1:1 + ng] - Q[0]).T[:, group_of] / dq
             D = -(Q[1 + ng:] - Q[0]).T[:, group_of] / dq

@@ -157,18 +157,53 @@ def _run_coupled(cfg, **opts):
 
 
 def test_aero_jacobian_changes_newton_iterations_not_results():
-    """The strip loads' modal derivatives in Newton's matrix are cancelled in every residual:
-    the same load-cell series as without them to 1e-5 of the largest load-cell force (the Newton
+    """The strip loads' derivatives in Newton's matrix are cancelled in every residual: the same
+    load-cell series as without them to 1e-5 of the largest load-cell force (the Newton
     tolerance is 1e-6 of the whole residual), the same tip deflection to 1e-5 of its peak, and
-    at least 15 % fewer Newton iterations (ffrf wing, 1.2 cycles, 2 ms steps)."""
+    at least half the Newton iterations (ffrf wing, 1.2 cycles, 2 ms steps). Measured: 549
+    against 1213 (0.45); with the modal derivatives alone, before the floating frame's motion
+    was in them too, 685 (0.56)."""
     cfg = _cfg(**{"solver.cycles": 1.2, "solver.step_s": 2e-3})
     c0, n0, _ = _run_coupled(cfg, aero_jacobian=False)
     c1, n1, _ = _run_coupled(cfg, aero_jacobian=True)
-    assert n1 < 0.85 * n0, f"Newton iterations {n1} (aero Jacobian) vs {n0} (plain)"
+    assert n1 < 0.5 * n0, f"Newton iterations {n1} (aero Jacobian) vs {n0} (plain)"
     f_peak = max(np.abs(c0["loadcell_vertical_N"]).max(), np.abs(c0["loadcell_horizontal_N"]).max())
     for key in ("loadcell_vertical_N", "loadcell_horizontal_N", "tip_deflection_m"):
         peak = f_peak if key.startswith("loadcell") else np.abs(c0[key]).max()
         assert np.abs(c1[key] - c0[key]).max() < 1e-5 * peak, f"{key}: max diff {np.abs(c1[key] - c0[key]).max()}"
+
+
+def test_ffrf_jacobian_rows_are_the_generalized_forces_of_the_strip_forces():
+    """The ffrf wing's aero-Jacobian rows (modal_force, and modal_forces of stacked copies, the
+    same) are the generalized forces of the strip point forces on the Jacobian's modes (the
+    modal coordinates, the floating frame's translations and rotations): the virtual power of
+    the forces at the point velocities each mode gives (mode_row_changes), for arbitrary forces
+    at a moving state. The frame rows are then the resultant and its moment about the frame's
+    origin."""
+    import exudyn as exu
+
+    from exuflap.rig.solver import simulate_rig
+
+    cfg = _cfg(**{"solver.cycles": 0.6, "solver.evaluate_cycles": 0.5, "solver.step_s": 2e-3})
+    _, (_, mbs, rig) = simulate_rig(cfg, None, return_system=True)
+    w = rig.wings[0]
+    rows = w.strip_rows(mbs)
+    n, dq = w.n, 1e-3
+    d_vel, _ = w.mode_row_changes(dq)
+    rng = np.random.default_rng(3)
+    f = rng.normal(size=(4, 2, n, 3))                   # 4 copies of (f_le, f_te)
+    Q = w.modal_forces(f[:, 0], f[:, 1])
+    assert Q.shape == (4, w.n_modes) and d_vel.shape[0] == w.n_modes
+    for c in range(4):
+        assert np.allclose(Q[c], w.modal_force(f[c, 0], f[c, 1]), rtol=1e-12, atol=1e-12)
+        fc = np.concatenate([f[c, 0], f[c, 1]])         # LE then TE points, as the rows
+        power = np.einsum("mpi,pi->m", d_vel[:, :2 * n, 3:6], fc) / dq
+        assert np.allclose(Q[c], power, rtol=1e-9, atol=1e-9 * np.abs(Q[c]).max())
+    p0 = np.asarray(mbs.GetNodeOutput(w.node_rigid, exu.OutputVariableType.Position))
+    R = np.asarray(mbs.GetNodeOutput(w.node_rigid, exu.OutputVariableType.RotationMatrix)).reshape(3, 3)
+    assert np.abs(R - w.mount.rotation0).max() > 0.05     # the frame has turned: the rows differ from the reference
+    fc = np.concatenate([f[0, 0], f[0, 1]])
+    assert np.allclose(Q[0, -6:-3], fc.sum(0)) and np.allclose(Q[0, -3:], np.cross(rows[:2 * n, 0:3] - p0, fc).sum(0))
 
 
 def test_extrapolated_regimes_fewer_resolves_same_cycle_means():

@@ -47,8 +47,11 @@ def test_a_script_that_imported_exudyn_first_keeps_its_module():
 
 def test_checked_module_gives_the_same_load_cells(tmp_path):
     """The default rig (ffrf plate, crank-rocker, implicit coupling) at pitch 20 with each module:
-    the load cells agree to round-off (1e-9 of their peak), the fast module's vector code only
-    reorders sums."""
+    the load cells agree to round-off (1e-8 of their peak; measured 1.3e-9), the fast module's
+    vector code only reorders sums. (Below 1e-9 before the aero Jacobian carried the floating
+    frame's motion: its terms, added to the residual's force vector and cancelled by the mass
+    matrix, now include the frame's large accelerations, and the iterates inherit their
+    round-off.)"""
     cols = {}
     for mod in ("checked", "fast"):
         env = dict(os.environ, EXUDYN_MODULE=mod)
@@ -64,4 +67,4 @@ def test_checked_module_gives_the_same_load_cells(tmp_path):
         a, b = cols["checked"][key], cols["fast"][key]
         peak = np.max(np.abs(a))
         assert peak > 1.0
-        assert np.max(np.abs(a - b)) <= 1e-9 * peak, key
+        assert np.max(np.abs(a - b)) <= 1e-8 * peak, key

@@ -40,7 +40,7 @@ def test_class_level_contract(name):
     if "batched_sections" in cls.capabilities:
         assert callable(getattr(cls, "section_states"))
     if "modal_aero_jacobian" in cls.capabilities:
-        for m in ("strip_rows", "mode_row_changes", "modal_force", "set_aero_matrices"):
+        for m in ("strip_rows", "mode_row_changes", "modal_force", "modal_forces", "set_aero_matrices"):
             assert callable(getattr(cls, m)), m
         assert isinstance(cls.__dict__.get("n_modes"), property)
     fields = {f.name for f in dataclasses.fields(SolverConfig)}

@@ -218,12 +218,12 @@ class WingModel(abc.ABC):
       base, not a model);
     * ``capabilities`` -- optional features the coupling may use, declared, never discovered:
       ``"modal_aero_jacobian"`` (``n_modes``, ``strip_rows``, ``mode_row_changes``,
-      ``modal_force``, ``set_aero_matrices``: the strip loads' modal derivatives go into
-      Newton's matrix), ``"batched_sections"`` (a classmethod ``section_states(wings, mbs)``
-      reads several wings of the model in one vectorized pass), ``"local_modes"`` (with the
-      modal aero Jacobian: ``mode_reach()``, the (n_modes, n_modes) pattern of which modal force
-      a mode can move, and ``modal_forces`` of stacked copies: the coupling perturbs modes that
-      reach no common force in one copy);
+      ``modal_force`` and ``modal_forces`` of stacked copies, ``set_aero_matrices``: the strip
+      loads' derivatives on the wing's modes go into Newton's matrix), ``"batched_sections"`` (a
+      classmethod ``section_states(wings, mbs)`` reads several wings of the model in one
+      vectorized pass), ``"local_modes"`` (with the modal aero Jacobian: ``mode_reach()``, the
+      (n_modes, n_modes) pattern of which modal force a mode can move: the coupling perturbs
+      modes that reach no common force in one copy);
     * ``solver_defaults`` -- solver keys (``{"newton": "full"}``, ...) this model wants where
       the run file, ``--set``, a sweep and the Python API leave them out (exuflap.case.resolve);
     * :meth:`wing_mass_kg`, :meth:`memory_estimate_bytes`, :meth:`clamped_frequencies`,

@@ -12,6 +12,7 @@ from ..exudyn_module import argument_checks
 from ...threads import one_blas_thread
 from .base import (BATCHED_SECTIONS, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_weights,
                    skew, stiffness_damping_beta)
+from .ffrf_frame import N_FRAME_MODES, coordinate_map, frame_forces, frame_row_changes
 from .modes import mode_list, plate_tip_measures
 from .section import spar_tube
 
@@ -238,11 +239,19 @@ class FFRFWing(WingModel):
         # without matrices on the modal node.
         self.load_frame_force = mbs.AddLoad(ii.LoadForceVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
         self.load_frame_torque = mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
-        z = np.zeros((nm, nm))
+        # The object spans the frame node too: its matrices carry the strip loads' derivatives
+        # with respect to the floating frame's motion as well (set_aero_matrices), its force
+        # vector the modal forces (zero on the frame's coordinates, whose loads are the two above).
+        node_type = mbs.GetNode(self.node_rigid)["nodeType"]
+        if node_type != "RigidBodyEP":
+            raise RuntimeError(f"ffrf wing: frame node of type {node_type}, the aero Jacobian expects Euler parameters")
+        self._nf = nf = 7                          # frame node: position + 4 Euler parameters
+        z = np.zeros((nf + nm, nf + nm))
         self._mbs = mbs
+        self._ep_ref = np.asarray(mbs.GetNode(self.node_rigid)["referenceCoordinates"], float)[3:7]
         self.modal_force_object = mbs.AddObject(ii.ObjectGenericODE2(
-            nodeNumbers=[self.node_modal], massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
-            forceVector=np.zeros(nm)))
+            nodeNumbers=[self.node_rigid, self.node_modal], massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
+            forceVector=np.zeros(nf + nm)))
         self.items.update(node_rigid=self.node_rigid, node_modal=self.node_modal, body=self.body,
                           marker_frame=m_frame, load_frame_force=self.load_frame_force,
                           load_frame_torque=self.load_frame_torque, modal_force_object=self.modal_force_object)
@@ -250,6 +259,7 @@ class FFRFWing(WingModel):
         self._x_pts = self._x_s[:2 * n]
         self._M_aero = self._D_aero = None
         self._read = None
+        self._frame_state = self._frame_rates = None   # strip_rows: frame origin, omega, v0, rows; coordinate rates
         self._edge_rows_last = None      # (stations, rows) of the last edge_points(mbs, y_m) call
         # node masses m_i (column sums of M_w) summed for momentum_rate: m, sum m_i x_ref,i,
         # sum m_i Psi_i (3 x modes)
@@ -347,6 +357,11 @@ class FFRFWing(WingModel):
         B[3:6, 6:9] = 2.0 * RSw.T
         out = X @ B
         out += self._w_sum * np.concatenate([p0, v0, a0])[None, :]
+        # the frame's origin, angular velocity and velocity (global) for the frame modes of
+        # mode_row_changes / modal_force; its coordinate rates for apply_strip_loads
+        self._frame_state = (np.asarray(p0), R @ np.asarray(g(nr, ot.AngularVelocityLocal)), np.asarray(v0), out)
+        if self._M_aero is not None:
+            self._frame_rates = (g(nr, ot.Coordinates_t), g(nr, ot.Coordinates_tt))
         return out
 
     def section_state(self, mbs) -> SectionState:
@@ -376,46 +391,84 @@ class FFRFWing(WingModel):
         m_loc = np.array([C[1, 2] - C[2, 1], C[2, 0] - C[0, 2], C[0, 1] - C[1, 0]])
         mbs.SetLoadParameter(self.load_frame_force, "loadVector", f.sum(0))
         mbs.SetLoadParameter(self.load_frame_torque, "loadVector", R @ m_loc)
-        Q = f_loc.ravel() @ self._Psi_pts
+        Q = np.zeros(self._nf + Qr.shape[0])
+        Q[self._nf:] = f_loc.ravel() @ self._Psi_pts
         if self._M_aero is not None:
             # The aerodynamic load derivatives sit in the object's mass and damping matrices
             # (set_aero_matrices) only for Newton's iteration matrix: the same terms at the
             # current iterate go into the force vector, so the residual is unchanged.
-            Q = Q + self._M_aero @ Qr[:, 2] + self._D_aero @ Qr[:, 1]
+            qt_f, qtt_f = (self._frame_rates if (same_iterate and self._read is not None)
+                           else self._read_frame_rates(mbs))
+            Q += self._M_aero @ np.concatenate([qtt_f, Qr[:, 2]]) + self._D_aero @ np.concatenate([qt_f, Qr[:, 1]])
         mbs.SetObjectParameter(self.modal_force_object, "forceVector", Q)
+
+    def _read_frame_rates(self, mbs):
+        import exudyn as exu
+
+        ot = exu.OutputVariableType
+        return (mbs.GetNodeOutput(self.node_rigid, ot.Coordinates_t), mbs.GetNodeOutput(self.node_rigid, ot.Coordinates_tt))
 
     # -- capability "modal_aero_jacobian" -------------------------------------------------
     @property
     def n_modes(self) -> int:
-        """Number of modal coordinates q of the reduced (Craig-Bampton) wing."""
-        return self._Psi_s.shape[1]
+        """The aero Jacobian's modes: the nm modal coordinates q of the reduced (Craig-Bampton)
+        wing, then the floating frame's six rigid-body motions (:mod:`.ffrf_frame`)."""
+        return self._Psi_s.shape[1] + N_FRAME_MODES
 
     def mode_row_changes(self, dq):
-        """Changes of the last :meth:`strip_rows` read when one modal velocity or acceleration
-        moves by ``dq``: ``(d_vel, d_acc)``, each (n_modes, 3n, 9); copy j moves q_t,j
-        (q_tt,j). By linearity of the rows in [q_t, q_tt] (see strip_rows):
-        d[P, V, A] = (Psi_s,j dq) @ B[block], block = the u_t or u_tt rows of B."""
+        """Changes of the last :meth:`strip_rows` read when one mode's velocity or acceleration
+        moves by ``dq``: ``(d_vel, d_acc)``, each (n_modes, 3n, 9). Modal copy j moves q_t,j
+        (q_tt,j); by linearity of the rows in [q_t, q_tt] (see strip_rows):
+        d[P, V, A] = (Psi_s,j dq) @ B[block], block = the u_t or u_tt rows of B. The frame copies
+        move every point rigidly (:func:`.ffrf_frame.frame_row_changes`)."""
         B = self._last_B
-        P = self._Psi_s.reshape(-1, 3, self.n_modes) * dq           # (3n, 3, nm)
-        return (np.einsum("rcm,ck->mrk", P, B[3:6]), np.einsum("rcm,ck->mrk", P, B[6:9]))
+        nm = self._Psi_s.shape[1]
+        P = self._Psi_s.reshape(-1, 3, nm) * dq           # (3n, 3, nm)
+        p0, om, _, rows = self._frame_state
+        f_vel, f_acc = frame_row_changes(rows, p0, om, self.n, dq)
+        return (np.concatenate([np.einsum("rcm,ck->mrk", P, B[3:6]), f_vel]),
+                np.concatenate([np.einsum("rcm,ck->mrk", P, B[6:9]), f_acc]))
 
     def modal_force(self, f_le, f_te, R=None):
-        """Modal generalized forces sum Psi_s,i^T R^T f_i of strip point forces (frame rotation
-        R; default: that of the last strip_rows read)."""
+        """Generalized forces of strip point forces on the modes of :meth:`mode_row_changes`:
+        the modal forces sum Psi_s,i^T R^T f_i (frame rotation R; default: that of the last
+        strip_rows read), then the resultant force and its moment about the frame's origin
+        (global; the frame's equations carry them, and with them the load cell's multipliers)."""
         R = self._last_R if R is None else R
-        return (np.concatenate([f_le, f_te]) @ R).ravel() @ self._Psi_pts
+        f = np.concatenate([f_le, f_te])
+        p0, _, _, rows = self._frame_state
+        return np.concatenate([(f @ R).ravel() @ self._Psi_pts, frame_forces(f, rows[:2 * self.n, 0:3] - p0)])
+
+    def modal_forces(self, f_le, f_te):
+        """:meth:`modal_force` of stacked copies (the state of the last strip_rows read):
+        ``f_le, f_te`` (..., n, 3) -> (..., n_modes)."""
+        f = np.concatenate([f_le, f_te], axis=-2)                     # (..., 2n, 3)
+        p0, _, _, rows = self._frame_state
+        local = np.matmul(f, self._last_R)                             # R^T f_i, row-wise
+        return np.concatenate([local.reshape(f.shape[:-2] + (-1,)) @ self._Psi_pts,
+                               frame_forces(f, rows[:2 * self.n, 0:3] - p0)], axis=-1)
 
     def set_aero_matrices(self, M, D):
-        """Put -dQ_aero/dq_tt and -dQ_aero/dq_t (modal, nm x nm) in Newton's iteration matrix.
+        """Put -dQ_aero/dmode_tt and -dQ_aero/dmode_t (n_modes^2, the modes of
+        :meth:`mode_row_changes`) in Newton's iteration matrix.
 
-        They are the mass and damping matrices of the modal ObjectGenericODE2; apply_strip_loads
-        adds M q_tt + D q_t of the current iterate to its force vector, so they cancel in every
-        residual: the equations (and their solution) stay those of the structure loaded by the
-        strips; only the Newton matrix gains the aerodynamic load derivatives that Exudyn does
-        not compute for loads (apparent mass, lag, aerodynamic damping).
+        They become the mass and damping matrices of the ObjectGenericODE2 on the frame and modal
+        nodes, in those nodes' coordinates [position, Euler parameters, q]: T^T M T with T of
+        :func:`.ffrf_frame.coordinate_map`. apply_strip_loads adds M q_tt + D q_t of the current
+        iterate to its force vector, so they cancel in every residual: the equations (and their
+        solution) stay those of the structure loaded by the strips; only the Newton matrix gains
+        the aerodynamic load derivatives that Exudyn does not compute for loads (apparent mass,
+        lag, aerodynamic damping; through the frame, how the loads follow the motion the
+        mechanism imposes).
         """
-        M = np.asarray(M, float)
-        D = np.asarray(D, float)
+        from exudyn import rigidBodyUtilities as rbu
+
+        import exudyn as exu
+
+        ep = self._ep_ref + np.asarray(self._mbs.GetNodeOutput(self.node_rigid, exu.OutputVariableType.Coordinates))[3:7]
+        T = coordinate_map(self._Psi_s.shape[1], np.asarray(rbu.EulerParameters2G(ep)))
+        M = T.T @ np.asarray(M, float) @ T
+        D = T.T @ np.asarray(D, float) @ T
         mbs = self._mbs
         mbs.SetObjectParameter(self.modal_force_object, "massMatrix", M)
         mbs.SetObjectParameter(self.modal_force_object, "dampingMatrix", D)
