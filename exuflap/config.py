@@ -125,6 +125,7 @@ class SolverConfig:
     newton: str = _f("modified", choices=("modified", "full"))
     jacobian_iterations: int = _f(8, ge=1, le=100, doc="modified Newton: iterations on one Jacobian before a fresh one (Exudyn's maxModifiedNewtonIterations)")
     jacobian_contractivity: float = _f(0.5, gt=0.0, lt=1.0, doc="modified Newton: a fresh Jacobian when an iteration shrinks the residual by less (Exudyn's modifiedNewtonContractivity)")
+    jacobian_update: str = _f("auto", choices=("auto", "every-step", "on-demand"), doc="modified Newton: a fresh Jacobian at every step's start (Exudyn's modifiedNewtonJacUpdatePerStep), or only when the iterations ask; auto: every step where the implicit coupling evaluates the strip loads in each residual, unless the wing model's own solver defaults say otherwise")
     relative_tolerance: float = _f(1.0e-4, gt=0.0, lt=1.0)
     iteration_tolerance: float = _f(1.0e-4, gt=0.0, doc="iterative coupling: elastic-deformation change")
     max_iterations: int = _f(20, ge=1)

@@ -160,13 +160,13 @@ def test_aero_jacobian_changes_newton_iterations_not_results():
     """The strip loads' derivatives in Newton's matrix are cancelled in every residual: the same
     load-cell series as without them to 1e-5 of the largest load-cell force (the Newton
     tolerance is 1e-6 of the whole residual), the same tip deflection to 1e-5 of its peak, and
-    at least half the Newton iterations (ffrf wing, 1.2 cycles, 2 ms steps). Measured: 549
-    against 1213 (0.45); with the modal derivatives alone, before the floating frame's motion
-    was in them too, 685 (0.56)."""
+    at most 55 % of the Newton iterations (ffrf wing, 1.2 cycles, 2 ms steps, a fresh Jacobian
+    every step in both). Measured: 549 against 1120 (0.49); with the modal derivatives alone,
+    before the floating frame's motion was in them too, 685 (0.61)."""
     cfg = _cfg(**{"solver.cycles": 1.2, "solver.step_s": 2e-3})
     c0, n0, _ = _run_coupled(cfg, aero_jacobian=False)
     c1, n1, _ = _run_coupled(cfg, aero_jacobian=True)
-    assert n1 < 0.5 * n0, f"Newton iterations {n1} (aero Jacobian) vs {n0} (plain)"
+    assert n1 < 0.55 * n0, f"Newton iterations {n1} (aero Jacobian) vs {n0} (plain)"
     f_peak = max(np.abs(c0["loadcell_vertical_N"]).max(), np.abs(c0["loadcell_horizontal_N"]).max())
     for key in ("loadcell_vertical_N", "loadcell_horizontal_N", "tip_deflection_m"):
         peak = f_peak if key.startswith("loadcell") else np.abs(c0[key]).max()
@@ -265,3 +265,30 @@ def test_newmark_and_generalized_alpha_agree_on_the_default_case():
         out[integ] = [mean_and_amplitude(cfg, cols, k)[0] for k in ("loadcell_vertical_N", "loadcell_horizontal_N")]
     for a, b in zip(out["generalized-alpha"], out["newmark"]):
         assert abs(a - b) < 0.01 * abs(a), f"mean load cell: generalized-alpha {a} vs Newmark {b}"
+
+
+def test_jacobian_update_auto_is_every_step_where_the_residuals_carry_the_strip_loads():
+    """solver.jacobian_update 'auto': a fresh Jacobian every step for the implicit coupling with
+    the air on (its residuals evaluate the strips), on demand wind off, for the explicit and
+    iterative couplings and for the ANCF plate (its model's solver default); the explicit
+    values win. And it pays: the rigid wing on the rig, 1 cycle at the run defaults, needs at
+    most 60 % of the on-demand Newton iterations (measured 784 against 1728 in 4 cycles)."""
+    from exuflap.case import resolve
+    from exuflap.rig.solver import jacobian_every_step
+
+    base = RunConfig()
+    coupling = object()        # any coupling without the aero Jacobian (a rigid-wing run's)
+    assert jacobian_every_step(base, coupling)
+    assert not jacobian_every_step(base, None)
+    for over in ({"aero.model": "none"}, {"solver.coupling": "explicit"}, {"solver.coupling": "iterative"},
+                 {"solver.jacobian_update": "on-demand"}):
+        assert not jacobian_every_step(base.with_overrides(over), coupling), over
+    assert jacobian_every_step(base.with_overrides({"aero.model": "none", "solver.jacobian_update": "every-step"}),
+                               coupling)
+    ancf = resolve(base.with_overrides({"structure.model": "ancf"}))
+    assert ancf.solver.jacobian_update == "on-demand" and not jacobian_every_step(ancf, coupling)
+    cfg = RunConfig().with_overrides({"structure.model": "rigid", "solver.cycles": 1.0, "aero.strips": 12,
+                                      "output.plots": False})
+    _, n_auto, _ = _run_coupled(cfg)
+    _, n_demand, _ = _run_coupled(cfg.with_overrides({"solver.jacobian_update": "on-demand"}))
+    assert n_auto < 0.6 * n_demand, (n_auto, n_demand)

@@ -76,11 +76,7 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
         # the elastic deformation) or the implicit coupling's regime check (error 0 or 1e10).
         ti.discontinuous.iterationTolerance = s.iteration_tolerance
         ti.discontinuous.maxIterations = s.max_iterations
-        if getattr(coupling, "aero_jacobian", False):
-            # The coupling puts the strip loads' derivatives into the wings' modal mass and
-            # damping (StripCoupling._update_aero_jacobian); a Jacobian refreshed at each step
-            # start carries them (and the mechanism's current geometry) into modified Newton.
-            ti.newton.modifiedNewtonJacUpdatePerStep = True
+        ti.newton.modifiedNewtonJacUpdatePerStep = jacobian_every_step(cfg, coupling)
     ss.solution.file.write = False
     ss.solution.sensors.writePeriod = end_time / n_steps
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
@@ -88,6 +84,23 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
     ss.show.statistics = False
     ss.show.computationTime = False
     return ss
+
+
+def jacobian_every_step(cfg, coupling) -> bool:
+    """``solver.jacobian_update``: 'every-step' or 'on-demand' as given; 'auto' is every step
+    where the implicit coupling evaluates the strip loads in each residual. Those residuals are
+    the Python work a fresh Jacobian saves (it carries the mechanism's current geometry, and the
+    strip loads' derivatives where the coupling puts them into the wings' matrices,
+    StripCoupling._update_aero_jacobian, into modified Newton): 4 cycles of the default case
+    with the rigid wing took 1728 Newton iterations on demand and 784 every step (wall -29 %),
+    with the beam wing 2676 and 1697 (-28 %). Wind off, or with the loads once a step
+    (explicit, iterative coupling), the Jacobian costs more than the iterations it saves."""
+    mode = cfg.solver.jacobian_update
+    if mode != "auto":
+        return mode == "every-step"
+    if getattr(coupling, "aero_jacobian", False):
+        return True
+    return coupling is not None and cfg.solver.coupling == "implicit" and cfg.aero.model != "none"
 
 
 class _Recorder:

@@ -127,7 +127,10 @@ class ANCFWing(WingModel):
     # longer: 0.59 instead of 1.0 Jacobians per step, 7 % less wall time on the fast Exudyn
     # module, but Newton then stops farther from the solution: load cell = aero + inertial to
     # 6e-3 of the peak instead of 1.2e-3; not the default, docs/validation.md section 9)
-    solver_defaults = MappingProxyType({"step_s": 0.0009765625})
+    # a Jacobian on demand, not at every step (solver.jacobian_update 'auto'): the plate's
+    # numerical element Jacobian costs more than the iterations it saves (one cycle: 1801 Newton
+    # iterations on demand, 936 every step, 6.4 s against 8.1 s)
+    solver_defaults = MappingProxyType({"step_s": 0.0009765625, "jacobian_update": "on-demand"})
 
     # -- class level ----------------------------------------------------------------------
     @classmethod
