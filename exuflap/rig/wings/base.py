@@ -157,6 +157,18 @@ def chord_twist_deg(ec) -> float:
     return math.degrees(math.atan2(-ec[2], ec[0]))
 
 
+def sparse_container(A):
+    """Exudyn MatrixContainer holding the nonzero entries of the dense square ``A`` (sparse)."""
+    import exudyn as exu
+
+    A = np.asarray(A, float)
+    r, c = np.nonzero(A)
+    mc = exu.MatrixContainer()
+    mc.SetWithSparseMatrix(np.column_stack([r, c, A[r, c]]) if r.size else np.zeros((0, 3)),
+                           numberOfRows=A.shape[0], numberOfColumns=A.shape[1], useDenseMatrix=False)
+    return mc
+
+
 def skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 

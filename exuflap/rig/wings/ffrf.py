@@ -11,7 +11,7 @@ from ...errors import UserError
 from ..exudyn_module import argument_checks
 from ...threads import one_blas_thread
 from .base import (BATCHED_SECTIONS, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_weights,
-                   skew, stiffness_damping_beta)
+                   skew, sparse_container, stiffness_damping_beta)
 from .ffrf_frame import N_FRAME_MODES, coordinate_map, frame_forces, frame_row_changes
 from .modes import mode_list, plate_tip_measures
 from .section import spar_tube
@@ -236,7 +236,7 @@ class FFRFWing(WingModel):
         # modal forces Q = sum Psi_s,i^T R^T f_i -- exactly what per-node point loads
         # (MarkerSuperElementPosition) would add, in 3 updates per residual instead of one per
         # edge node. The modal forces enter through the force vector of an ObjectGenericODE2
-        # without matrices on the modal node.
+        # on the frame and modal nodes (its matrices: Newton's, set_aero_matrices).
         self.load_frame_force = mbs.AddLoad(ii.LoadForceVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
         self.load_frame_torque = mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m_frame, loadVector=[0.0, 0.0, 0.0]))
         # The object spans the frame node too: its matrices carry the strip loads' derivatives
@@ -246,9 +246,11 @@ class FFRFWing(WingModel):
         if node_type != "RigidBodyEP":
             raise RuntimeError(f"ffrf wing: frame node of type {node_type}, the aero Jacobian expects Euler parameters")
         self._nf = nf = 7                          # frame node: position + 4 Euler parameters
-        z = np.zeros((nf + nm, nf + nm))
         self._mbs = mbs
         self._ep_ref = np.asarray(mbs.GetNode(self.node_rigid)["referenceCoordinates"], float)[3:7]
+        # empty sparse matrices until set_aero_matrices fills them: dense zeros would enter every
+        # mass matrix and Jacobian (the explicit coupling's run took 1.8 x longer with them)
+        z = sparse_container(np.zeros((nf + nm, nf + nm)))
         self.modal_force_object = mbs.AddObject(ii.ObjectGenericODE2(
             nodeNumbers=[self.node_rigid, self.node_modal], massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
             forceVector=np.zeros(nf + nm)))
@@ -341,7 +343,8 @@ class FFRFWing(WingModel):
         R = np.reshape(g(nr, ot.RotationMatrix), (3, 3))
         # frame-local angular velocity; the angular acceleration is read global (EP nodes offer
         # no local one) and turned with R^T, as _frame does
-        Sw = skew(g(nr, ot.AngularVelocityLocal))
+        om_l = np.asarray(g(nr, ot.AngularVelocityLocal))
+        Sw = skew(om_l)
         Sa = skew(R.T @ g(nr, ot.AngularAcceleration))
         Q = np.array([g(nm, ot.Coordinates), g(nm, ot.Coordinates_t), g(nm, ot.Coordinates_tt)]).T
         self._read = (R, Q)       # this iterate's frame rotation and modal coordinates (apply_strip_loads)
@@ -359,7 +362,7 @@ class FFRFWing(WingModel):
         out += self._w_sum * np.concatenate([p0, v0, a0])[None, :]
         # the frame's origin, angular velocity and velocity (global) for the frame modes of
         # mode_row_changes / modal_force; its coordinate rates for apply_strip_loads
-        self._frame_state = (np.asarray(p0), R @ np.asarray(g(nr, ot.AngularVelocityLocal)), np.asarray(v0), out)
+        self._frame_state = (np.asarray(p0), R @ om_l, np.asarray(v0), out)
         if self._M_aero is not None:
             self._frame_rates = (g(nr, ot.Coordinates_t), g(nr, ot.Coordinates_tt))
         return out

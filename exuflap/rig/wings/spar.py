@@ -47,12 +47,12 @@ import numpy as np
 from ...aero.sections import SectionState, row_cross
 from ...errors import UserError
 from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
-                   chord_twist_deg, hat_matrix, strip_widths)
+                   chord_twist_deg, hat_matrix, sparse_container, strip_widths)
 from .le_beam import (add_le_beam, corotating_dampers, elastic_energy, line_kinetic_energy, lumped_masses,
                       node_axes_in_root, root_clamp)
 from .modes import clamped_ode2_modes, mode_list
 from .section import spar_tube
-from .spar_kinematics import rotation_matrices, sections, sparse_container, unit
+from .spar_kinematics import rotation_matrices, sections, unit
 from .spar_section import chord_at, first_frequency_estimate, section_stiffness, skin_piece
 
 __all__ = ["SparWing", "chord_at", "section_stiffness", "skin_piece"]

@@ -59,15 +59,3 @@ def sections(P, V, Wg, R, A, AL, W, side, chord):
     st = SectionState(p_le=pm, v_le=vm, a_le=am, e_c=e_c, e_n=e_n, theta_dot=rates[0], theta_ddot=rates[1],
                       p_te=pm + c * e_c, v_te=vm + wr, a_te=am + ar)
     return st, (e_c, e_n, e_p, om)
-
-
-def sparse_container(A):
-    """Exudyn MatrixContainer holding the nonzero entries of the dense square ``A`` (sparse)."""
-    import exudyn as exu
-
-    A = np.asarray(A, float)
-    r, c = np.nonzero(A)
-    mc = exu.MatrixContainer()
-    mc.SetWithSparseMatrix(np.column_stack([r, c, A[r, c]]) if r.size else np.zeros((0, 3)),
-                           numberOfRows=A.shape[0], numberOfColumns=A.shape[1], useDenseMatrix=False)
-    return mc
