@@ -269,8 +269,12 @@ class StripCoupling:
             groups = [[j] for j in range(nm)]
         rows = list(X)
         for d in (d_acc, d_vel):
-            for g in groups:
-                rows.extend(Xw + dw[g].sum(axis=0) for Xw, dw in zip(X, d))
+            if local:
+                for g in groups:
+                    rows.extend(Xw + dw[g].sum(axis=0) for Xw, dw in zip(X, d))
+            else:       # one mode a copy: all copies of a wing in one addition
+                moved = [Xw[None] + dw for Xw, dw in zip(X, d)]
+                rows.extend(m[j] for j in range(nm) for m in moved)
         ng = len(groups)
         ncp = 1 + 2 * ng
         sides = [w.side for w in wings] * ncp

@@ -13,10 +13,15 @@ import numpy as np
 
 def row_cross(a, b):
     """Row-wise cross product (broadcasting); 2-3x faster than np.cross on small arrays, which
-    matters in the user-function hot path."""
+    matters in the user-function hot path (written into one output array: np.stack of the three
+    components cost about a third of the call)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
 
 
 def row_dot(a, b):
