@@ -261,7 +261,7 @@ class FFRFWing(WingModel):
         self._x_pts = self._x_s[:2 * n]
         self._M_aero = self._D_aero = None
         self._read = None
-        self._frame_state = self._frame_rates = None   # strip_rows: frame origin, omega, v0, rows; coordinate rates
+        self._frame_state = self._frame_rates = None   # strip_rows: frame origin, R, local omega, rows; coordinate rates
         self._edge_rows_last = None      # (stations, rows) of the last edge_points(mbs, y_m) call
         # node masses m_i (column sums of M_w) summed for momentum_rate: m, sum m_i x_ref,i,
         # sum m_i Psi_i (3 x modes)
@@ -331,14 +331,15 @@ class FFRFWing(WingModel):
         A = a0 + R ((S(al) + S(om)^2) x + 2 S(om) u_t + u_tt)   (om, al: frame-local),
         written as one (3n, 9) @ (9, 9) product; p0, v0, a0 enter the point rows only
         (tangent rows have weights summing to 0). The read is kept for
-        ``apply_strip_loads(..., same_iterate=True)``, ``mode_row_changes`` and ``modal_force``.
+        ``apply_strip_loads(..., same_iterate=True)``, ``mode_row_changes`` and ``modal_forces``.
         """
         import exudyn as exu
 
         ot = exu.OutputVariableType
         g, nr, nm = mbs.GetNodeOutput, self.node_rigid, self.node_modal
         # frame: origin p0, v0, a0; rotation R; angular velocity / acceleration (global), and
-        # the modal coordinates with their rates -- 9 reads per wing and residual
+        # the modal coordinates with their rates -- 9 reads per wing and residual (11 once the
+        # aero Jacobian is set: the frame's coordinate rates, below)
         p0, v0, a0 = g(nr, ot.Position), g(nr, ot.Velocity), g(nr, ot.Acceleration)
         R = np.reshape(g(nr, ot.RotationMatrix), (3, 3))
         # frame-local angular velocity; the angular acceleration is read global (EP nodes offer
@@ -353,18 +354,18 @@ class FFRFWing(WingModel):
         X[:, 0:3] += self._x_s
         RSw = R @ Sw
         B = np.zeros((9, 9))
-        self._last_R, self._last_B = R, B          # for mode_row_changes / modal_force
+        self._last_R, self._last_B = R, B          # for mode_row_changes / modal_forces
         B[0:3, 0:3] = B[3:6, 3:6] = B[6:9, 6:9] = R.T
         B[0:3, 3:6] = RSw.T
         B[0:3, 6:9] = (R @ (Sa + Sw @ Sw)).T
         B[3:6, 6:9] = 2.0 * RSw.T
         out = X @ B
         out += self._w_sum * np.concatenate([p0, v0, a0])[None, :]
-        # the frame's origin, angular velocity and velocity (global) for the frame modes of
-        # mode_row_changes / modal_force; its coordinate rates for apply_strip_loads
-        self._frame_state = (np.asarray(p0), R @ om_l, np.asarray(v0), out)
+        # the frame's origin, rotation and local angular velocity and these rows for the frame
+        # modes of mode_row_changes / modal_forces; its coordinate rates for apply_strip_loads
+        self._frame_state = (np.asarray(p0), R, om_l, out)
         if self._M_aero is not None:
-            self._frame_rates = (g(nr, ot.Coordinates_t), g(nr, ot.Coordinates_tt))
+            self._frame_rates = self._read_frame_rates(mbs)
         return out
 
     def section_state(self, mbs) -> SectionState:
@@ -427,24 +428,22 @@ class FFRFWing(WingModel):
         B = self._last_B
         nm = self._Psi_s.shape[1]
         P = self._Psi_s.reshape(-1, 3, nm) * dq           # (3n, 3, nm)
-        p0, om, _, rows = self._frame_state
-        f_vel, f_acc = frame_row_changes(rows, p0, om, self.n, dq)
+        p0, R, om_l, rows = self._frame_state
+        f_vel, f_acc = frame_row_changes(rows, p0, R @ om_l, self.n, dq)
         return (np.concatenate([np.einsum("rcm,ck->mrk", P, B[3:6]), f_vel]),
                 np.concatenate([np.einsum("rcm,ck->mrk", P, B[6:9]), f_acc]))
 
     def modal_force(self, f_le, f_te, R=None):
-        """Generalized forces of strip point forces on the modes of :meth:`mode_row_changes`:
-        the modal forces sum Psi_s,i^T R^T f_i (frame rotation R; default: that of the last
-        strip_rows read), then the resultant force and its moment about the frame's origin
-        (global; the frame's equations carry them, and with them the load cell's multipliers)."""
-        R = self._last_R if R is None else R
-        f = np.concatenate([f_le, f_te])
-        p0, _, _, rows = self._frame_state
-        return np.concatenate([(f @ R).ravel() @ self._Psi_pts, frame_forces(f, rows[:2 * self.n, 0:3] - p0)])
+        """Generalized forces of strip point forces on the modes of :meth:`mode_row_changes`
+        (state of the last :meth:`strip_rows`): :meth:`modal_forces` of one copy."""
+        return self.modal_forces(f_le, f_te)
 
     def modal_forces(self, f_le, f_te):
-        """:meth:`modal_force` of stacked copies (the state of the last strip_rows read):
-        ``f_le, f_te`` (..., n, 3) -> (..., n_modes)."""
+        """Generalized forces of stacked copies of strip point forces ``f_le, f_te`` (..., n, 3)
+        on the modes of :meth:`mode_row_changes` (..., n_modes), at the state of the last
+        strip_rows read: the modal forces sum Psi_s,i^T R^T f_i, then the resultant force and its
+        moment about the frame's origin (global; the frame's equations carry them, and with them
+        the load cell's multipliers)."""
         f = np.concatenate([f_le, f_te], axis=-2)                     # (..., 2n, 3)
         p0, _, _, rows = self._frame_state
         local = np.matmul(f, self._last_R)                             # R^T f_i, row-wise
