@@ -21,6 +21,9 @@ geometry, held regimes of every Newton iterate and post-Newton check, the aero-J
 tiled calls left out), replayed on fresh sets in the same order, so the influence and LU reuse
 are measured as the coupling meets them; its line also gives the share of calls that rebuilt
 the influence.
+With numba installed (``exuflap[fast]``) every lifting-line row also times the compiled kernels
+(``aero.kernel = "compiled"``) in the same rounds: ``lifting_line_compiled_s_per_call``,
+``compiled_ratio`` and ``compiled_cpu_ratio`` (against the same uniform calls).
 Run: python3 benchmarks/aero_kernel.py [--repeat R] [--model mst|mst-stall] [--root PATH]
 """
 from __future__ import annotations
@@ -110,6 +113,29 @@ def flapped_geometry(n_wing, beta=0.35, pitch=0.35, rate=3.0, tweak=0.0):
     return StripGeometry(np.concatenate(q), np.concatenate(e_c), np.concatenate(e_n), velocity=np.concatenate(v))
 
 
+COMPILED = "lifting-line-compiled"
+
+
+def _compiled_available():
+    """The tree has ``aero.kernel = "compiled"`` and numba is installed."""
+    from exuflap.aero import params
+
+    if "compiled" not in getattr(params, "KERNELS", ()):
+        return False
+    from exuflap.aero import induced_compiled
+
+    return induced_compiled.available()
+
+
+def _compiled_fields(best, cpu):
+    """The compiled lifting line's figures of a result row (none when not measured)."""
+    if COMPILED not in best:
+        return {}
+    return {"lifting_line_compiled_s_per_call": best[COMPILED],
+            "compiled_ratio": round(best[COMPILED] / best["uniform"], 3),
+            "compiled_cpu_ratio": round(cpu[COMPILED] / cpu["uniform"], 3)}
+
+
 def bench_induced(model, lag, repeat, n_wing=20):
     """Seconds per call of StripSet.loads, uniform and lifting line, interleaved rounds."""
     from exuflap.aero import strips
@@ -125,6 +151,11 @@ def bench_induced(model, lag, repeat, n_wing=20):
     sets = {ind: strips.StripSet(chord, width, flow, 5.58, 4.0, 0.35, params,
                                  AeroOptions(model=model, lag=lag, induced=ind), wings=wings)
             for ind in ("uniform", "lifting-line")}
+    if _compiled_available():
+        sets[COMPILED] = strips.StripSet(chord, width, flow, 5.58, 4.0, 0.35, params,
+                                         AeroOptions(model=model, lag=lag, induced="lifting-line", kernel="compiled"),
+                                         wings=wings)
+        sets[COMPILED].loads(kin, lag_state=state, geometry=flapped_geometry(n_wing))  # load the machine code
     geos = [flapped_geometry(n_wing, beta=0.35 + 0.01 * i) for i in range(2)]
     hold = sets["lifting-line"].loads(kin, lag_state=state, geometry=geos[0]).switch
     hold = tuple(None if h is None else np.array(h) for h in hold)
@@ -199,6 +230,12 @@ def bench_replay(repeat, cycles):
     wings = tuple((i * m, (i + 1) * m) for i in range(nw))
     cfgs = {ind: dataclasses.replace(cfg, aero=dataclasses.replace(cfg.aero, induced=ind))
             for ind in ("uniform", "lifting-line")}
+    if _compiled_available():
+        cfgs[COMPILED] = dataclasses.replace(cfg, aero=dataclasses.replace(cfg.aero, induced="lifting-line",
+                                                                           kernel="compiled"))
+        ss = strip_set_from_config(cfgs[COMPILED], chord, width, wings=wings, mirror=False)
+        kin, geo, hold, lag = calls[0]
+        ss.loads(kin, lag_state=lag, hold=hold, geometry=geo)              # load the machine code
     best = {k: math.inf for k in cfgs}
     cpu = {k: math.inf for k in cfgs}
     built = 0
@@ -255,6 +292,7 @@ def main(argv=None):
                                       "lifting_line_s_per_call": best["lifting-line"],
                                       "ratio": round(best["lifting-line"] / best["uniform"], 3),
                                       "cpu_ratio": round(cpu["lifting-line"] / cpu["uniform"], 3),
+                                      **_compiled_fields(best, cpu),
                                       "root": os.path.abspath(args.root)}), flush=True)
             if args.replay_cycles > 0:
                 best, cpu, n_calls, built = bench_replay(args.repeat, args.replay_cycles)
@@ -265,6 +303,7 @@ def main(argv=None):
                                   "lifting_line_s_per_call": best["lifting-line"],
                                   "ratio": round(best["lifting-line"] / best["uniform"], 3),
                                   "cpu_ratio": round(cpu["lifting-line"] / cpu["uniform"], 3),
+                                  **_compiled_fields(best, cpu),
                                   "root": os.path.abspath(args.root)}), flush=True)
 
 

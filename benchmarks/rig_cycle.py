@@ -67,6 +67,15 @@ def _replace(cfg, **sections):
     return dataclasses.replace(cfg, **{k: dataclasses.replace(getattr(cfg, k), **v) for k, v in sections.items()})
 
 
+def _has_compiled_kernel(cfg):
+    """The tree has ``aero.kernel`` and numba is installed."""
+    if not hasattr(cfg.aero, "kernel"):
+        return False
+    from exuflap.aero import induced_compiled
+
+    return induced_compiled.available()
+
+
 def variants(RunConfig, root="."):
     d = RunConfig()
     # the spar-and-film wing (issue 12): GE-beam leading-edge spar with ribs, polyester film, at
@@ -88,6 +97,10 @@ def variants(RunConfig, root="."):
         "no-states": _replace(d, output={"states": False}),
         # span-load-aware induced velocity (mst-spec 10) on the default case
         "lifting-line": _replace(d, aero={"induced": "lifting-line"}),
+        # the same with the lifting line's compiled kernels (aero.kernel, exuflap[fast]); trees
+        # from before the key, or without numba, skip it
+        **({"lifting-line-compiled": _replace(d, aero={"induced": "lifting-line", "kernel": "compiled"})}
+           if _has_compiled_kernel(d) else {}),
         # the earlier default numerics (1 ms step, Newton tolerance 1e-6), for before/after
         "step-1ms-tol1e-6": _replace(d, solver={"step_s": 1e-3, "relative_tolerance": 1e-6}),
         "spar-film": spar,

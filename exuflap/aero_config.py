@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 from .aero.flap import FlapSeries
+from .aero import induced_compiled
 from .aero.geometry import mean_incidence
 from .aero.params import AeroOptions, AeroParams
 from .aero.strips import Flow, StripSet
@@ -40,9 +41,12 @@ def aero_inputs_from_config(cfg):
             model=ac.model if ac.model != "none" else AeroOptions().model,
             lag=ac.lag, downwash=ac.downwash, pitch_rate_factor=ac.pitch_rate_factor,
             cross_flow=ac.cross_flow, friction=ac.friction, blend_rad=math.radians(ac.blend_deg),
-            induced=ac.induced)
+            induced=ac.induced, kernel=ac.kernel)
     except ValueError as exc:
         raise UserError(str(exc), key="aero") from None
+    if options.kernel == "compiled" and not induced_compiled.available():
+        raise UserError("aero.kernel = 'compiled' needs numba, which is not installed: "
+                        "pip install 'exuflap[fast]' (or numba), or set aero.kernel = 'numpy'", key="aero.kernel")
     return params, options
 
 

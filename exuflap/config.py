@@ -20,7 +20,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from .aero.params import INDUCED as _KERNEL_INDUCED, MODELS as _KERNEL_MODELS
+from .aero.params import INDUCED as _KERNEL_INDUCED, KERNELS as _KERNELS, MODELS as _KERNEL_MODELS
 from . import config_checks, planform_file
 from .config_wing import (PLANFORM_KINDS, AncfConfig, Plate, PlanformConfig, Spar, WingAero,  # noqa: F401
                           WingConfig, WingStructure, setting as _f, table as _sub)
@@ -76,6 +76,9 @@ class AeroConfig:
     blend_deg: float = _f(0.0, ge=0.0, le=10.0, doc="width of the smooth regime blend; 0 = sharp")
     kinematics: str = _f("section-frame", choices=("section-frame", "scalar"))
     induced: str = _f("uniform", choices=_KERNEL_INDUCED, doc="one finite-wing factor, or the lifting line (mst-spec 10)")
+    kernel: str = _f("numpy", choices=_KERNELS, doc="the lifting line's per-evaluation work in numpy, or compiled by "
+                     "numba (pip install 'exuflap[fast]'): the same loads to round-off, faster per evaluation, "
+                     "about 0.5 s more start-up per process")
 
 
 STRUCTURE_MODELS = ("none", "rigid", "ffrf", "beam", "spar", "ancf")

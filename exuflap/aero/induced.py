@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.linalg import lapack
 
+from . import induced_compiled
 from .finite_wing import StripGeometry
 
 FOUR_PI = 4.0 * math.pi
@@ -54,25 +55,37 @@ class Influence:
     solves.
     """
 
-    __slots__ = ("stacked", "collocation", "normal", "chordwise", "_factors")
+    __slots__ = ("stacked", "collocation", "normal", "chordwise", "_factors", "_compiled")
 
-    def __init__(self, stacked):
+    def __init__(self, stacked, compiled=None):
         n = stacked.shape[1]
         self.stacked = stacked
         self.collocation, self.normal, self.chordwise = stacked[:n], stacked[n:2 * n], stacked[2 * n:]
         self._factors = {}
+        self._compiled = compiled            # induced_compiled.kernels(), or None: LAPACK
 
-    def solve(self, gain, rhs):
-        """Gamma from (I - diag(gain) A^3/4) Gamma = rhs (Eq. 10.7), factorizing once per
-        distinct gain (real or complex (n,)); rhs (n,) or (n, k)."""
+    def factors(self, gain, key=None, parts=None):
+        """The LU factorization of I - diag(gain) A^3/4, made once per distinct gain: LAPACK's
+        (lu, piv, complex?), or the compiled kernels' ('r', lu, piv) / ('c', lu_re, lu_im, piv).
+        ``key``: bytes that identify this gain (the caller's, when it keeps its gains; default
+        the gain's own); ``parts``: a complex gain's real and imaginary parts, contiguous."""
         gain = np.asarray(gain)
-        key = (gain.dtype.char, gain.tobytes())
+        key = (gain.dtype.char, gain.tobytes()) if key is None else key
         got = self._factors.get(key)
         if got is None:
             if len(self._factors) >= 4:       # mean and oscillation, attached and weighted
                 self._factors.pop(next(iter(self._factors)))
-            got = self._factors[key] = _factorize(self.collocation, gain)
-        return _substitute(got, rhs)
+            got = self._factors[key] = (_factorize(self.collocation, gain) if self._compiled is None
+                                        else _factorize_compiled(self._compiled, self.collocation, gain, parts))
+        return got
+
+    def solve(self, gain, rhs):
+        """Gamma from (I - diag(gain) A^3/4) Gamma = rhs (Eq. 10.7), factorizing once per
+        distinct gain (real or complex (n,)); rhs (n,) or (n, k)."""
+        got = self.factors(gain)
+        if self._compiled is None:
+            return _substitute(got, rhs)
+        return _substitute_compiled(self._compiled, got, rhs)
 
 
 class Horseshoes:
@@ -90,11 +103,15 @@ class Horseshoes:
                        strips but are not solved for.
     core_fraction      vortex-core radius / strip width (Eq. 10.3)
 
+    compiled           False: numpy and LAPACK (the reference); True: the compiled kernels of
+                       :mod:`.induced_compiled` (the same matrices and solutions to round-off;
+                       RuntimeError when numba is not importable)
+
     ``influence`` fills two scratch arrays of the layout (the features' constant entries are set
     once): one layout per thread.
     """
 
-    def __init__(self, chord, width, chains=(), mirror=False, core_fraction=CORE_FRACTION):
+    def __init__(self, chord, width, chains=(), mirror=False, core_fraction=CORE_FRACTION, compiled=False):
         c = np.asarray(chord, dtype=float)
         w = np.asarray(width, dtype=float)
         n = c.shape[0] if c.ndim else 0
@@ -164,6 +181,11 @@ class Horseshoes:
         self._left = np.zeros((5 * n, 12))
         self._left[0:n, 4] = 1.0
         self._left[n:2 * n, 8] = -1.0
+        self.compiled = induced_compiled.kernels() if compiled else None
+        if compiled and self.compiled is None:
+            raise RuntimeError("induced.Horseshoes: the compiled kernels need numba (pip install 'exuflap[fast]')")
+        self._scatter = None                                 # compiled node -> strip map
+        self._half_chord = 0.5 * c
 
     def influence(self, geometry: StripGeometry, air_velocity) -> Influence:
         """Influence matrices at this evaluation (mst-spec Eq. 10.3-10.5).
@@ -181,6 +203,8 @@ class Horseshoes:
             raise ValueError(f"induced.influence: the geometry's arrays must have shape ({n}, 3) "
                              f"(the layout's strips), got {np.shape(q)}")
         air = np.asarray(air_velocity, dtype=float)
+        if self.compiled is not None:
+            return self._influence_compiled(q, e_c, e_n, vel, air)
         w = self._weights
         if vel is None:
             nodes = w @ q
@@ -247,6 +271,34 @@ class Horseshoes:
         out[:n].flat[:: n + 1] += self._own
         return Influence(out)
 
+    def _influence_compiled(self, q, e_c, e_n, vel, air):
+        """influence() by induced_compiled.influence: the same matrices to round-off."""
+        q, e_c, e_n = np.asarray(q, dtype=float), np.asarray(e_c, dtype=float), np.asarray(e_n, dtype=float)
+        if self._scatter is None:
+            self._scatter = self._node_scatter(q, _cross(e_n, e_c))
+        node_a, node_b, sign_a, sign_b, s_node, s_strip, s_sign = self._scatter
+        has_vel = vel is not None
+        out = np.empty((3 * self.n, self.n))
+        self.compiled.influence(q, e_c, e_n, np.asarray(vel, dtype=float) if has_vel else q, has_vel, air,
+                                self._weights, s_node, s_strip, s_sign, self.width, self.mirror, self._core2,
+                                self._half_chord, self._own, node_a, node_b, sign_a, sign_b, out)
+        return Influence(out, self.compiled)
+
+    def _node_scatter(self, q, e_p):
+        """_signed_diff as, per node (images included), the (at most two) strips that shed there
+        and their signed weights; and the single-strip wings' end offsets (Eq. 10.2)."""
+        diff = self._signed_diff(q, e_p)
+        mt = diff.shape[0]
+        idx = -np.ones((2, mt), dtype=np.int64)
+        sgn = np.zeros((2, mt))
+        for k in range(mt):
+            nz = np.flatnonzero(diff[k])
+            idx[:len(nz), k] = nz
+            sgn[:len(nz), k] = diff[k, nz]
+        single = np.array(self._single, dtype=float).reshape(-1, 3)
+        return (idx[0], idx[1], sgn[0], sgn[1], single[:, 0].astype(np.int64), single[:, 1].astype(np.int64),
+                np.ascontiguousarray(single[:, 2]))
+
     def _signed_diff(self, q, e_p):
         """The node-difference matrix (M, n): strip j of a wing sheds s Gamma_j / (4 pi) at its
         node toward the tip and -s Gamma_j / (4 pi) at the other, s = +1 where the wing's
@@ -302,6 +354,40 @@ def _substitute(factors, rhs):
     if info != 0:   # pragma: no cover - getrs fails only on bad arguments
         raise np.linalg.LinAlgError(f"induced.solve: getrs info {info}")
     return x
+
+
+def _factorize_compiled(kern, a, gain, parts=None):
+    """_factorize by the compiled kernels: ('r', lu, piv) or ('c', lu_re, lu_im, piv); parts: a
+    complex gain's (real, imaginary) parts, contiguous, when the caller has them."""
+    n = a.shape[0]
+    piv = np.empty(n, dtype=np.int64)
+    if gain.dtype.kind == "c":
+        lr, li = np.empty((n, n)), np.empty((n, n))
+        g_re, g_im = (np.ascontiguousarray(gain.real), np.ascontiguousarray(gain.imag)) if parts is None else parts
+        ok = kern.factor_complex(a, g_re, g_im, lr, li, piv)
+        got = ("c", lr, li, piv)
+    else:
+        lu = np.empty((n, n))
+        ok = kern.factor_real(a, np.asarray(gain, dtype=float), lu, piv)
+        got = ("r", lu, piv)
+    if not ok:
+        raise np.linalg.LinAlgError("induced.solve: singular lifting-line matrix")
+    return got
+
+
+def _substitute_compiled(kern, factors, rhs):
+    """_substitute for a compiled factorization; rhs (n,) or (n, k), real or complex."""
+    rhs = np.asarray(rhs)
+    b = rhs.reshape(rhs.shape[0], -1)
+    if factors[0] == "c":
+        x = kern.substitute_complex(factors[1], factors[2], factors[3], b.astype(complex))
+    elif np.iscomplexobj(b):
+        k = b.shape[1]
+        xr = kern.substitute_real(factors[1], factors[2], np.concatenate([b.real, b.imag], axis=1))
+        x = xr[:, :k] + 1j * xr[:, k:]
+    else:
+        x = kern.substitute_real(factors[1], factors[2], np.asarray(b, dtype=float))
+    return x.reshape(rhs.shape)
 
 
 def _factorize(a, gain):

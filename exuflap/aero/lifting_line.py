@@ -51,12 +51,13 @@ class LiftingLineWing:
 
     chord, width (n,)  of the strips; chains, mirror: the wings (:class:`induced.Horseshoes`)
     speed_m_s, aspect_ratio, frequency_hz, theta_bar, alpha0, lag ('fixed-k' | 'filter')
-    The lag constants are the finite-span lag of Eq. 10.8 at the wing's aspect ratio.
+    The lag constants are the finite-span lag of Eq. 10.8 at the wing's aspect ratio; compiled:
+    the kernels of :mod:`.induced_compiled` instead of numpy (:class:`induced.Horseshoes`).
     """
 
     def __init__(self, chord, width, chains, mirror, speed_m_s, aspect_ratio, frequency_hz, theta_bar,
-                 alpha0, lag):
-        self.horseshoes = induced.Horseshoes(chord, width, chains=chains, mirror=mirror)
+                 alpha0, lag, compiled=False):
+        self.horseshoes = induced.Horseshoes(chord, width, chains=chains, mirror=mirror, compiled=compiled)
         c = self.horseshoes.chord
         self.chord = c
         self.U = float(speed_m_s)
@@ -65,6 +66,7 @@ class LiftingLineWing:
         self.lag = lag
         self.c1, self.c2 = induced.finite_span_lag(aspect_ratio)
         self.theta_bar = np.broadcast_to(np.asarray(theta_bar, dtype=float), c.shape)
+        self._theta_bar_c = np.ascontiguousarray(self.theta_bar)       # for the compiled kernels
         self.omega = 2.0 * math.pi * float(frequency_hz)
         k = self.omega * c / (2.0 * self.U)
         den = 1.0 / (k * k + self.c2 * self.c2)
@@ -84,6 +86,8 @@ class LiftingLineWing:
         self._tol_rel_v = RELATIVE_TOLERANCE * self.U
         self._step = None                                               # filter step factors
         self._weights = None                                            # fixed-k gains per weights
+        self._fact = None                                               # (influence, weights, LUs)
+        self._weight_obj = None                                         # the weights of _weights
         self._cp_re, self._cp_im = self.c_prime.real.copy(), self.c_prime.imag.copy()
 
     def influence(self, geometry: induced.StripGeometry) -> induced.Influence:
@@ -101,8 +105,12 @@ class LiftingLineWing:
         Newton iterates of a step mostly stay this close. 0 rebuilds unless the geometry is
         exactly the same (the aero-Jacobian copies of one state)."""
         last = self._last
-        if last is not None and (last[0].same_as(geometry) or self._close(last[0], geometry)):
-            return last[1]
+        if last is not None:
+            ref = last[0]
+            # the compiled reuse test passes an identical geometry by itself
+            exact_first = self.horseshoes.compiled is None or self.reuse_tolerance <= 0.0
+            if ref is geometry or (exact_first and ref.same_as(geometry)) or self._close(ref, geometry):
+                return last[1]
         infl = self.horseshoes.influence(geometry, self.air)
         self._last = (geometry, infl)
         return infl
@@ -111,6 +119,13 @@ class LiftingLineWing:
         tol = self.reuse_tolerance
         if tol <= 0.0 or (ref.velocity is None) != (geo.velocity is None):
             return False
+        kern = self.horseshoes.compiled
+        if kern is not None:
+            has_vel = ref.velocity is not None
+            return kern.close(geo.quarter_chord, ref.quarter_chord, geo.e_n, ref.e_n, geo.e_c, ref.e_c,
+                              geo.velocity if has_vel else geo.quarter_chord,
+                              ref.velocity if has_vel else ref.quarter_chord, has_vel, self._tol_q, tol,
+                              self._tol_v, self._pair_a, self._pair_b, self._tol_rel_q, self._tol_rel_v)
         d = self._diff
         if (np.abs(np.subtract(geo.quarter_chord, ref.quarter_chord, out=d)).max() > self._tol_q
                 or np.abs(np.subtract(geo.e_n, ref.e_n, out=d)).max() > tol
@@ -155,16 +170,35 @@ class LiftingLineWing:
         weight-dependent gains and right-hand-side parts kept while the weights stay (the held
         regimes of a Newton solve): the same arithmetic, fewer array operations."""
         n = self.chord.shape[0]
-        w = np.ones(n) if weight is None else np.asarray(weight, dtype=float)
-        key = w.tobytes()
         got = self._weights
-        if got is None or got[0] != key:
-            gain = w * (math.pi * self.chord)                       # w pi c (= base / U)
-            gain_cp = gain * self.c_prime
-            got = self._weights = (key, gain, gain_cp, (gain * self.U) * (self.theta_bar + self.alpha0),
-                                   gain_cp * self.U, 1.0 - w)
-        _, gain, gain_cp, rhs_mean, base_cp, one_minus_w = got
+        if got is None or weight is None or weight is not self._weight_obj:
+            # (the same weights object as the last call, as over a Newton solve's held regimes,
+            # keeps its gains without comparing)
+            w = np.ones(n) if weight is None else np.asarray(weight, dtype=float)
+            key = w.tobytes()
+            if got is None or got[0] != key:
+                gain = w * (math.pi * self.chord)                       # w pi c (= base / U)
+                gain_cp = gain * self.c_prime
+                base_cp = gain_cp * self.U
+                got = self._weights = (key, gain, gain_cp, (gain * self.U) * (self.theta_bar + self.alpha0),
+                                       base_cp, 1.0 - w, base_cp.real.copy(), base_cp.imag.copy(),
+                                       gain_cp.real.copy(), gain_cp.imag.copy())
+            self._weight_obj = weight
+        _, gain, gain_cp, rhs_mean, base_cp, one_minus_w, base_re, base_im = got[:8]
         rhs = rhs_mean if shed_fixed is None else rhs_mean + one_minus_w * shed_fixed
+        kern = self.horseshoes.compiled
+        if kern is not None:
+            fact = self._fact
+            if fact is None or fact[0] is not infl or fact[1] is not got:
+                # the two factorizations of this influence and these weights (kept by the influence)
+                fact = self._fact = (infl, got, infl.factors(gain, key=got[0] + b"r")[1:],
+                                     infl.factors(gain_cp, key=got[0] + b"c", parts=(got[8], got[9]))[1:])
+            (lu, piv), (lr, li, piv_c) = fact[2], fact[3]
+            out = np.empty((6, n))
+            kern.harmonic(infl.stacked, lu, piv, lr, li, piv_c, rhs, base_re, base_im,
+                          np.asarray(alpha_tot, dtype=float), np.asarray(alpha_dot, dtype=float), 1.0 / self.omega,
+                          self._theta_bar_c, self._cp_re, self._cp_im, self.U, out)
+            return LiftingLineState(out[0], out[1], out[2], out[3], out[4], None, out[5])
         mean = infl.solve(gain, rhs)
         x = alpha_tot - self.theta_bar
         y = alpha_dot * (1.0 / self.omega)

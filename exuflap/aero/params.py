@@ -16,6 +16,7 @@ DOWNWASHES = ("lag", "w0")
 CROSS_FLOWS = ("impinging", "swapped")
 FRICTIONS = ("constant", "reynolds")
 INDUCED = ("uniform", "lifting-line")
+KERNELS = ("numpy", "compiled")
 
 
 def _finite(name, value):
@@ -129,6 +130,9 @@ class AeroOptions:
     induced           'uniform': one finite-wing factor AR/(2+AR), one mean downwash and Jones' lag
                       for every strip (mst-spec 3.1, the paper's) | 'lifting-line': horseshoes on
                       both wings' instantaneous strips, circulation per evaluation (mst-spec 10)
+    kernel            'numpy' | 'compiled': the lifting line's per-evaluation work in numpy, or in
+                      numba-compiled loops (exuflap.aero.induced_compiled; the same results to
+                      round-off); the uniform model has numpy only
     """
 
     model: str = "mst-stall"
@@ -139,6 +143,7 @@ class AeroOptions:
     friction: str = "constant"
     blend_rad: float = 0.0
     induced: str = "uniform"
+    kernel: str = "numpy"
 
     def __post_init__(self):
         _choice("model", self.model, MODELS)
@@ -147,6 +152,7 @@ class AeroOptions:
         _choice("cross_flow", self.cross_flow, CROSS_FLOWS)
         _choice("friction", self.friction, FRICTIONS)
         _choice("induced", self.induced, INDUCED)
+        _choice("kernel", self.kernel, KERNELS)
         for name in ("pitch_rate_factor", "blend_rad"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0.0:

@@ -108,7 +108,7 @@ class StripSet:
     """
 
     __slots__ = ("chord", "width", "flow", "aspect_ratio", "frequency_hz", "theta_bar", "params", "options",
-                 "n", "finite_wing", "lifting_line", "_copies", "_K", "_model", "_tiled")
+                 "n", "finite_wing", "lifting_line", "_copies", "_K", "_model", "_memo", "_tiled")
 
     def __init__(self, chord, width, flow: Flow, aspect_ratio, frequency_hz, theta_bar,
                  params: AeroParams, options: AeroOptions, wings=None, mirror=False, *, _shared=None):
@@ -152,8 +152,9 @@ class StripSet:
         elif options.induced == "lifting-line":
             self.lifting_line = LiftingLineWing(c, dy, ((0, n),) if wings is None else wings, mirror,
                                                 flow.speed_m_s, aspect_ratio, frequency_hz, tb,
-                                                params.alpha0, options.lag)
+                                                params.alpha0, options.lag, compiled=options.kernel == "compiled")
         self._model = MODELS[options.model]
+        self._memo = {}         # the held regimes' circulation weights (_lifting_line_loads)
         self._tiled = {}
 
     def __setattr__(self, name, value):
@@ -245,8 +246,16 @@ class StripSet:
         else:
             st = None
             used = hold
-        weight = model.circulation_weight(used, params, options)
-        if np.all(weight >= 1.0):
+        memo = self._memo.get("weight")
+        if hold is not None and memo is not None and memo[0] is hold:
+            # the same held regimes as the last call (a Newton solve's iterates): the same weights
+            weight, all_attached = memo[1], memo[2]
+        else:
+            weight = model.circulation_weight(used, params, options)
+            all_attached = bool(np.all(weight >= 1.0))
+            if hold is not None:
+                self._memo["weight"] = (hold, weight, all_attached)
+        if all_attached:
             if st is None:
                 st = solve()
                 att = st
