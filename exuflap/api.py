@@ -286,8 +286,8 @@ def view(run_dir, *, case=None):
 
 def versions() -> dict:
     """What exuflap runs on (the CLI's ``--version``): exuflap, Python, numpy, scipy, exudyn and
-    the compiled Exudyn module it selects (exuflap.rig.exudyn_module), as summary.json records
-    them."""
+    the compiled Exudyn module it selects (exuflap.rig.exudyn_module), and numba where installed
+    (``aero.kernel = "compiled"``; None otherwise), as summary.json records them."""
     from . import rig  # noqa: F401  (selects and imports Exudyn's compiled module)
     from .results import versions as _versions
     from .version import __version__
@@ -298,5 +298,6 @@ def versions() -> dict:
 def version_text() -> str:
     """One line of :func:`versions`."""
     v = versions()
+    numba = f", numba {v['numba']}" if v.get("numba") else ""
     return (f"exuflap {v['exuflap']} (exudyn {v['exudyn']} {v['exudyn_module']}, numpy {v['numpy']}, "
-            f"scipy {v['scipy']}, Python {v['python']})")
+            f"scipy {v['scipy']}{numba}, Python {v['python']})")

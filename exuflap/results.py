@@ -63,6 +63,11 @@ def versions() -> dict:
     # module, never importing it here; None where the process never imported Exudyn
     exu = sys.modules.get("exudyn")
     out["exudyn_module"] = getattr(exu, "_compiledModuleName", None) if exu is not None else None
+    # numba, which aero.kernel = "compiled" runs on (the optional extra 'fast'); None: not installed
+    try:
+        out["numba"] = metadata.version("numba")
+    except metadata.PackageNotFoundError:
+        out["numba"] = None
     return out
 
 

@@ -29,6 +29,8 @@ def test_aero_kernel_benchmark():
     # the implicit coupling's own calls replayed: Newton iterates reuse the influence matrices
     rep = [r for r in out if r["benchmark"] == "aero_kernel_induced" and r["regimes"] == "coupling-replay"]
     assert len(rep) == 1 and rep[0]["calls"] > 10 and 0.0 < rep[0]["influence_built_share"] < 1.0
+    # the compiled kernels (aero.kernel, the test install has numba) timed in the same rounds
+    assert all(r["lifting_line_compiled_s_per_call"] > 0.0 and r["compiled_ratio"] > 0.0 for r in ind + rep)
 
 
 def test_rig_cycle_benchmark_lines_and_work_counters():

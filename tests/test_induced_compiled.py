@@ -146,6 +146,18 @@ def test_rig_run_equals_the_numpy_path():
         assert _rel(a, b) < 1e-8, key
 
 
+def test_numba_version_is_recorded():
+    """summary.json's versions (and ``exuflap --version``) name the numba the compiled kernels
+    run on."""
+    import numba
+
+    import exuflap
+    from exuflap.api import version_text
+
+    assert exuflap.versions()["numba"] == numba.__version__
+    assert f"numba {numba.__version__}" in version_text()
+
+
 def test_kernel_key_bad_input(monkeypatch):
     """An unknown value names the key and the allowed values; 'compiled' without numba says
     what to install (no traceback: a UserError); Horseshoes(compiled=True) likewise."""
