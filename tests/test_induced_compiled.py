@@ -97,21 +97,27 @@ def _strip_case(n=10):
     return kin, StripGeometry(g["q"], g["e_c"], g["e_n"], velocity=v), c, w, U
 
 
-@pytest.mark.parametrize("model", ["mst", "mst-stall"])
-@pytest.mark.parametrize("lag", ["fixed-k", "filter"])
-def test_strip_loads_equal_the_numpy_path(model, lag):
+@pytest.mark.parametrize("model, blend", [("mst", 0.0), ("mst-stall", 0.0), ("mst-stall", 0.05)])
+@pytest.mark.parametrize("lag, start", [("fixed-k", False), ("filter", False), ("filter", True)])
+def test_strip_loads_equal_the_numpy_path(model, blend, lag, start):
     """StripSet.loads with aero.kernel 'compiled' = 'numpy' to 1e-11 of the peak: free and held
-    regimes (MST-Stall's tips separate here, so the weighted solve is exercised), the filter's
-    memory, a reused influence and the aero Jacobian's tiled copies."""
+    regimes (MST-Stall's tips separate here: the compiled solve eliminates the strips that shed
+    a given circulation; with a blended switch some shed a weighted one), the filter's memory
+    and its steady start, a reused influence and the aero Jacobian's tiled copies."""
     kin, geo, c, w, U = _strip_case()
     n = kin.n // 2
     sets = {k: StripSet(c, w, Flow(U, 1.225), 5.58, 4.0, 0.3, AeroParams(),
-                        AeroOptions(model=model, lag=lag, induced="lifting-line", kernel=k), wings=((0, n), (n, 2 * n)))
+                        AeroOptions(model=model, lag=lag, induced="lifting-line", kernel=k, blend_rad=blend),
+                        wings=((0, n), (n, 2 * n)))
             for k in ("numpy", "compiled")}
-    state = FilterState(np.full(kin.n, 0.1), np.full(kin.n, 0.05), 1e-3) if lag == "filter" else None
+    state = FilterState(np.full(kin.n, 0.1), np.full(kin.n, 0.05), 1e-3) if lag == "filter" and not start else None
     free = {k: s.loads(kin, lag_state=state, geometry=geo) for k, s in sets.items()}
     if model == "mst-stall":
         assert np.any(free["numpy"].regime == 2), "some strips separate"
+        from exuflap.aero import mst_stall
+        wt = mst_stall.circulation_weight(free["numpy"].switch, AeroParams(), sets["numpy"].options)
+        # sharp switches: separated strips shed a given circulation (eliminated); blended: weighted
+        assert np.any(wt == 0.0) if blend == 0.0 else np.any((wt > 0.0) & (wt < 0.5))
     hold = tuple(None if h is None else np.array(h) for h in free["numpy"].switch)
     nudged = StripGeometry(geo.quarter_chord + 1e-6, geo.e_c, geo.e_n, velocity=geo.velocity)   # reused
     held = {k: s.loads(kin, lag_state=state, hold=hold, geometry=nudged) for k, s in sets.items()}
@@ -128,16 +134,18 @@ def test_strip_loads_equal_the_numpy_path(model, lag):
 
 
 @pytest.mark.slow
-def test_rig_run_equals_the_numpy_path():
-    """The default rig case with the lifting line, one cycle: load cells and motor torque with the
-    compiled kernels within 1e-8 of their peak of the numpy path's (Newton converges to the
-    same iterates; measured 1e-11), and the key is recorded in summary.json's options."""
+@pytest.mark.parametrize("lag", ["fixed-k", "filter"])
+def test_rig_run_equals_the_numpy_path(lag):
+    """The rig case with rigid wings and the lifting line, one cycle, both lags: load cells and
+    motor torque with the compiled kernels within 1e-8 of their peak of the numpy path's
+    (Newton converges to the same iterates; measured 1e-11), and the key is recorded in
+    summary.json's options."""
     from exuflap import simulate
 
     cols = {}
     for k in ("numpy", "compiled"):
         cfg = RunConfig().with_overrides({"aero.induced": "lifting-line", "aero.kernel": k, "solver.cycles": 1.0,
-                                          "structure.model": "rigid", "output.plots": False})
+                                          "aero.lag": lag, "structure.model": "rigid", "output.plots": False})
         res = simulate.run(cfg)
         cols[k] = res.columns
         assert res.options["kernel"] == k

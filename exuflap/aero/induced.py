@@ -76,7 +76,7 @@ class Influence:
             if len(self._factors) >= 4:       # mean and oscillation, attached and weighted
                 self._factors.pop(next(iter(self._factors)))
             got = self._factors[key] = (_factorize(self.collocation, gain) if self._compiled is None
-                                        else _factorize_compiled(self._compiled, self.collocation, gain, parts))
+                                        else factorize_compiled(self._compiled, self.collocation, gain, parts))
         return got
 
     def solve(self, gain, rhs):
@@ -356,19 +356,21 @@ def _substitute(factors, rhs):
     return x
 
 
-def _factorize_compiled(kern, a, gain, parts=None):
+def factorize_compiled(kern, a, gain, parts=None, idx=None):
     """_factorize by the compiled kernels: ('r', lu, piv) or ('c', lu_re, lu_im, piv); parts: a
-    complex gain's (real, imaginary) parts, contiguous, when the caller has them."""
-    n = a.shape[0]
+    complex gain's (real, imaginary) parts, contiguous, when the caller has them; idx: the rows
+    and columns of the system to factorize (default all)."""
+    idx = np.arange(a.shape[0]) if idx is None else idx
+    n = idx.shape[0]
     piv = np.empty(n, dtype=np.int64)
     if gain.dtype.kind == "c":
         lr, li = np.empty((n, n)), np.empty((n, n))
         g_re, g_im = (np.ascontiguousarray(gain.real), np.ascontiguousarray(gain.imag)) if parts is None else parts
-        ok = kern.factor_complex(a, g_re, g_im, lr, li, piv)
+        ok = kern.factor_complex(a, idx, g_re, g_im, lr, li, piv)
         got = ("c", lr, li, piv)
     else:
         lu = np.empty((n, n))
-        ok = kern.factor_real(a, np.asarray(gain, dtype=float), lu, piv)
+        ok = kern.factor_real(a, idx, np.asarray(gain, dtype=float), lu, piv)
         got = ("r", lu, piv)
     if not ok:
         raise np.linalg.LinAlgError("induced.solve: singular lifting-line matrix")

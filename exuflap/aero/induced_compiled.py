@@ -56,4 +56,4 @@ def _build():
 
     return SimpleNamespace(influence=k.influence, factor_real=k.factor_real, factor_complex=k.factor_complex,
                            substitute_real=k.substitute_real, substitute_complex=k.substitute_complex,
-                           close=k.close, harmonic=k.harmonic)
+                           close=k.close, harmonic=k.harmonic, linear=k.linear)

@@ -102,14 +102,17 @@ def influence(q, e_c, e_n, vel, has_vel, air, weights, single_node, single_strip
 
 
 @fast
-def factor_real(a, gain, lu, piv):
-    """LU with partial pivoting of I - diag(gain) a, in place in lu (n, n) / piv (LAPACK
-    getrf's convention: row k swapped with piv[k]); False when singular."""
-    n = a.shape[0]
+def factor_real(a, idx, gain, lu, piv):
+    """LU with partial pivoting of (I - diag(gain) a) restricted to the rows and columns idx, in
+    place in lu (m, m) / piv (LAPACK getrf's convention: row k swapped with piv[k]); False when
+    singular. idx: all strips, or those that shed their own circulation (a strip that sheds a
+    given one is a unit row of the full system: its circulation is known, mst-spec 10.8)."""
+    n = idx.shape[0]
     for i in range(n):
-        g = gain[i]
+        ii = idx[i]
+        g = gain[ii]
         for j in range(n):
-            lu[i, j] = -g * a[i, j]
+            lu[i, j] = -g * a[ii, idx[j]]
         lu[i, i] += 1.0
     for k in range(n):
         p, big = k, abs(lu[k, k])
@@ -135,15 +138,17 @@ def factor_real(a, gain, lu, piv):
 
 
 @fast
-def factor_complex(a, gain_re, gain_im, lr, li, piv):
+def factor_complex(a, idx, gain_re, gain_im, lr, li, piv):
     """factor_real for a complex gain, the LU's real and imaginary parts in lr and li (split
     arrays: the row updates vectorize as real arithmetic)."""
-    n = a.shape[0]
+    n = idx.shape[0]
     for i in range(n):
-        gr, gi = gain_re[i], gain_im[i]
+        ii = idx[i]
+        gr, gi = gain_re[ii], gain_im[ii]
         for j in range(n):
-            lr[i, j] = -gr * a[i, j]
-            li[i, j] = -gi * a[i, j]
+            aij = a[ii, idx[j]]
+            lr[i, j] = -gr * aij
+            li[i, j] = -gi * aij
         lr[i, i] += 1.0
     for k in range(n):
         p, big = k, lr[k, k] * lr[k, k] + li[k, k] * li[k, k]
@@ -241,27 +246,37 @@ def close(q, q_ref, e_n, e_n_ref, e_c, e_c_ref, vel, vel_ref, has_vel, tol_q, to
 
 
 @njit
-def harmonic(stacked, lu, piv, lr, li, piv_c, rhs_mean, base_re, base_im, alpha_tot, alpha_dot, inv_omega,
-             theta_bar, cp_re, cp_im, speed, out):
+def harmonic(stacked, lu, piv, lr, li, piv_c, att, sep, rhs, gain, base_re, base_im, alpha_tot, alpha_dot,
+             inv_omega, theta_bar, cp_re, cp_im, speed, out):
     """The fixed-k lifting line of one set of strips (Eq. 10.9; lifting_line.LiftingLineWing.
-    _harmonic's arithmetic): mean circulation from the real factorization, oscillation
-    (I - diag(g C*) A) Gamma_osc = g C* U (x - i y), x = alpha_tot - theta_bar, y = alpha_dot /
-    omega, from the complex one; out (6, n) rows
-    alpha_lag, vortex_shift, dvx, alpha_ind, lag_input, circulation."""
+    _harmonic's arithmetic). The strips sep shed a given circulation (weight 0: rhs, Eq. 10.10)
+    and no oscillation; the strips att solve (I - diag(g) A)_aa Gamma_a = rhs_a + g_a A_as Gamma_s
+    for the mean from the real factorization (of the att block) and
+    (I - diag(g C*) A)_aa Gamma_osc = g C* U (x - i y), x = alpha_tot - theta_bar,
+    y = alpha_dot / omega, from the complex one: the full system's solution, with the known rows
+    eliminated. out (6, n) rows alpha_lag, vortex_shift, dvx, alpha_ind, lag_input, circulation."""
     n = alpha_tot.shape[0]
-    x = alpha_tot - theta_bar
-    y = alpha_dot * inv_omega
-    mean = substitute_real(lu, piv, rhs_mean.reshape(n, 1))
-    b = np.empty((n, 1), dtype=np.complex128)
-    for i in range(n):
-        b[i, 0] = complex(base_re[i], base_im[i]) * complex(x[i], -y[i])
-    osc = substitute_complex(lr, li, piv_c, b)
-    gamma = np.empty(n)
-    ro = np.empty(n)
-    io = np.empty(n)
-    for j in range(n):
-        ro[j], io[j] = osc[j, 0].real, osc[j, 0].imag
-        gamma[j] = mean[j, 0] + ro[j]
+    na = att.shape[0]
+    gamma = np.zeros(n)
+    ro = np.zeros(n)
+    io = np.zeros(n)
+    for s in sep:
+        gamma[s] = rhs[s]
+    b = np.empty((na, 1))
+    bc = np.empty((na, 1), dtype=np.complex128)
+    for k in range(na):
+        i = att[k]
+        acc = 0.0
+        for s in sep:
+            acc += stacked[i, s] * gamma[s]
+        b[k, 0] = rhs[i] + gain[i] * acc
+        bc[k, 0] = complex(base_re[i], base_im[i]) * complex(alpha_tot[i] - theta_bar[i], -alpha_dot[i] * inv_omega)
+    mean = substitute_real(lu, piv, b)
+    osc = substitute_complex(lr, li, piv_c, bc)
+    for k in range(na):
+        i = att[k]
+        ro[i], io[i] = osc[k, 0].real, osc[k, 0].imag
+        gamma[i] = mean[k, 0] + ro[i]
     inv_u = 1.0 / speed
     for i in range(n):
         # rows of [A^3/4; A^n; A^c] times [gamma, ro, io], over U
@@ -278,10 +293,55 @@ def harmonic(stacked, lu, piv, lr, li, piv_c, rhs_mean, base_re, base_im, alpha_
         s0 *= inv_u
         s1 *= inv_u
         s2 *= inv_u
+        x = alpha_tot[i] - theta_bar[i]
+        y = alpha_dot[i] * inv_omega
         # L[a] = a_mean + (A mean)/U + Re(C* (phasor + (A osc)/U)), C* = F + iG (Eq. 10.9)
-        out[0, i] = theta_bar[i] + (s0 - s1) + cp_re[i] * (x[i] + s1) - cp_im[i] * (s2 - y[i])
+        out[0, i] = theta_bar[i] + (s0 - s1) + cp_re[i] * (x + s1) - cp_im[i] * (s2 - y)
         out[1, i] = t0 * inv_u - s0
         out[2, i] = c0
         out[3, i] = s0
         out[4, i] = alpha_tot[i] + s0
         out[5, i] = gamma[i]
+
+
+@njit
+def linear(stacked, lu, piv, att, sep, rhs, gain, g, offset, alpha, c1, has_c1, speed, out):
+    """The lifting line with a lag linear in its input, L[a] = g a + h (the filter's exact step,
+    Eq. 10.7; induced.lifting_line's LinearLag branch) for one set of strips: the strips sep
+    shed rhs, the strips att solve (I - diag(gain) A)_aa Gamma_a = rhs_a + gain_a A_as Gamma_s
+    from the factorization of the att block. out (7, n) rows alpha_lag, vortex_shift, dvx,
+    alpha_ind, lag_input, lag_y (the filter state of that input, mst-spec 5), circulation."""
+    n = alpha.shape[0]
+    na = att.shape[0]
+    gamma = np.zeros(n)
+    for s in sep:
+        gamma[s] = rhs[s]
+    b = np.empty((na, 1))
+    for k in range(na):
+        i = att[k]
+        acc = 0.0
+        for s in sep:
+            acc += stacked[i, s] * gamma[s]
+        b[k, 0] = rhs[i] + gain[i] * acc
+    x = substitute_real(lu, piv, b)
+    for k in range(na):
+        gamma[att[k]] = x[k, 0]
+    inv_u = 1.0 / speed
+    for i in range(n):
+        s0 = 0.0
+        t0 = 0.0
+        c0 = 0.0
+        for j in range(n):
+            s0 += stacked[i, j] * gamma[j]
+            t0 += stacked[n + i, j] * gamma[j]
+            c0 += stacked[2 * n + i, j] * gamma[j]
+        a_ind = s0 * inv_u
+        lag_input = alpha[i] + a_ind
+        a_lag = g[i] * lag_input + offset[i]
+        out[0, i] = a_lag
+        out[1, i] = t0 * inv_u - a_ind
+        out[2, i] = c0
+        out[3, i] = a_ind
+        out[4, i] = lag_input
+        out[5, i] = (a_lag - (1.0 - c1) * lag_input) / c1 if has_c1 else lag_input
+        out[6, i] = gamma[i]

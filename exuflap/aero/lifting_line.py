@@ -23,6 +23,7 @@ from typing import NamedTuple, Optional
 import numpy as np
 
 from . import induced
+from .induced import factorize_compiled as _factorize_compiled
 from . import lag as _lag
 
 
@@ -86,7 +87,8 @@ class LiftingLineWing:
         self._tol_rel_v = RELATIVE_TOLERANCE * self.U
         self._step = None                                               # filter step factors
         self._weights = None                                            # fixed-k gains per weights
-        self._fact = None                                               # (influence, weights, LUs)
+        self._facts = []                                                # [(influence, weights, LUs)]
+        self._lin_facts = []                                            # the same for the filter
         self._weight_obj = None                                         # the weights of _weights
         self._cp_re, self._cp_im = self.c_prime.real.copy(), self.c_prime.imag.copy()
 
@@ -180,22 +182,31 @@ class LiftingLineWing:
                 gain = w * (math.pi * self.chord)                       # w pi c (= base / U)
                 gain_cp = gain * self.c_prime
                 base_cp = gain_cp * self.U
+                # the strips that shed a given circulation (weight 0: unit rows of the system,
+                # eliminated by the compiled solve) and those that solve for theirs
+                sep = np.flatnonzero(w == 0.0)
+                att = np.flatnonzero(w != 0.0)
                 got = self._weights = (key, gain, gain_cp, (gain * self.U) * (self.theta_bar + self.alpha0),
                                        base_cp, 1.0 - w, base_cp.real.copy(), base_cp.imag.copy(),
-                                       gain_cp.real.copy(), gain_cp.imag.copy())
+                                       gain_cp.real.copy(), gain_cp.imag.copy(), att, sep)
             self._weight_obj = weight
         _, gain, gain_cp, rhs_mean, base_cp, one_minus_w, base_re, base_im = got[:8]
         rhs = rhs_mean if shed_fixed is None else rhs_mean + one_minus_w * shed_fixed
         kern = self.horseshoes.compiled
         if kern is not None:
-            fact = self._fact
-            if fact is None or fact[0] is not infl or fact[1] is not got:
-                # the two factorizations of this influence and these weights (kept by the influence)
-                fact = self._fact = (infl, got, infl.factors(gain, key=got[0] + b"r")[1:],
-                                     infl.factors(gain_cp, key=got[0] + b"c", parts=(got[8], got[9]))[1:])
+            att, sep = got[10], got[11]
+            fact = next((f for f in self._facts if f[0] is infl and f[1] is got), None)
+            if fact is None:
+                # the two factorizations of this influence and these weights, of the rows that
+                # solve for their circulation (the last two kept: the attached-flow solution for
+                # the regime tests and the weighted one, on one influence)
+                idx = att if sep.size else None
+                fact = (infl, got, _factorize_compiled(kern, infl.collocation, gain, idx=idx)[1:],
+                        _factorize_compiled(kern, infl.collocation, gain_cp, parts=(got[8], got[9]), idx=idx)[1:])
+                self._facts = [fact] + self._facts[:1]
             (lu, piv), (lr, li, piv_c) = fact[2], fact[3]
             out = np.empty((6, n))
-            kern.harmonic(infl.stacked, lu, piv, lr, li, piv_c, rhs, base_re, base_im,
+            kern.harmonic(infl.stacked, lu, piv, lr, li, piv_c, att, sep, rhs, gain, base_re, base_im,
                           np.asarray(alpha_tot, dtype=float), np.asarray(alpha_dot, dtype=float), 1.0 / self.omega,
                           self._theta_bar_c, self._cp_re, self._cp_im, self.U, out)
             return LiftingLineState(out[0], out[1], out[2], out[3], out[4], None, out[5])
@@ -213,6 +224,35 @@ class LiftingLineWing:
                      - self._cp_im * (p3[:n, 2] - y))
         return LiftingLineState(alpha_lag, p3[n:2 * n, 0] - alpha_ind, self.U * p3[2 * n:, 0], alpha_ind,
                                 alpha_tot + alpha_ind, None, gamma)
+
+    def _linear(self, infl, alpha_tot, lag, c1, weight, shed_fixed):
+        """induced.lifting_line's LinearLag branch (the filter, Eq. 10.7 with L[a] = g a + h) for
+        one set of strips by the compiled kernels, the strips that shed a given circulation
+        eliminated (as _harmonic); lag_y as solve() gives it."""
+        kern = self.horseshoes.compiled
+        n = self.chord.shape[0]
+        w = np.ones(n) if weight is None else np.asarray(weight, dtype=float)
+        g = np.asarray(lag.gain, dtype=float)
+        wpc = w * (math.pi * self.chord)
+        gain = wpc * g                                          # base g / U
+        key = gain.tobytes()
+        fact = next((f for f in self._lin_facts if f[0] is infl and f[1] == key), None)
+        if fact is None:
+            sep = np.flatnonzero(w == 0.0)
+            att = np.flatnonzero(w != 0.0)
+            fact = (infl, key, _factorize_compiled(kern, infl.collocation, gain, idx=att if sep.size else None)[1:],
+                    att, sep)
+            self._lin_facts = [fact] + self._lin_facts[:1]
+        (lu, piv), att, sep = fact[2], fact[3], fact[4]
+        alpha_tot = np.asarray(alpha_tot, dtype=float)
+        offset = np.asarray(lag.offset, dtype=float)
+        rhs = (wpc * self.U) * (g * alpha_tot + offset + self.alpha0)
+        if shed_fixed is not None:
+            rhs = rhs + (1.0 - w) * shed_fixed
+        out = np.empty((7, n))
+        kern.linear(infl.stacked, lu, piv, att, sep, rhs, gain, g, offset, alpha_tot,
+                    0.0 if c1 is None else float(c1), c1 is not None, self.U, out)
+        return LiftingLineState(out[0], out[1], out[2], out[3], out[4], out[5], out[6])
 
     def _step_factors(self, dt, copies):
         """exp(-x) and (1 - exp(-x))/x, x = rate dt, per strip (kept for the last step size)."""
@@ -241,6 +281,8 @@ class LiftingLineWing:
             lag = induced.HarmonicLag(self.c_prime, self.tau, tb, alpha_dot, self.omega)
         else:
             lag, c1 = self.linear_lag(lag_state, copies)
+            if copies == 1 and self.horseshoes.compiled is not None:
+                return self._linear(infl, alpha_tot, lag, c1, weight, shed_fixed)
         sol = induced.lifting_line(infl, self.U, self.chord, alpha_tot, self.alpha0, lag,
                                    weight=weight, shed_fixed=shed_fixed)
         lag_input = alpha_tot + sol.alpha_ind
