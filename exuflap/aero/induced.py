@@ -276,17 +276,18 @@ class Horseshoes:
         q, e_c, e_n = np.asarray(q, dtype=float), np.asarray(e_c, dtype=float), np.asarray(e_n, dtype=float)
         if self._scatter is None:
             self._scatter = self._node_scatter(q, _cross(e_n, e_c))
-        node_a, node_b, sign_a, sign_b, s_node, s_strip, s_sign = self._scatter
+        node_strip, node_sign, s_node, s_strip, s_sign = self._scatter
         has_vel = vel is not None
         out = np.empty((3 * self.n, self.n))
         self.compiled.influence(q, e_c, e_n, np.asarray(vel, dtype=float) if has_vel else q, has_vel, air,
                                 self._weights, s_node, s_strip, s_sign, self.width, self.mirror, self._core2,
-                                self._half_chord, self._own, node_a, node_b, sign_a, sign_b, out)
+                                self._half_chord, self._own, node_strip, node_sign, out)
         return Influence(out, self.compiled)
 
     def _node_scatter(self, q, e_p):
         """_signed_diff as, per node (images included), the (at most two) strips that shed there
-        and their signed weights; and the single-strip wings' end offsets (Eq. 10.2)."""
+        and their signed weights ((2, M) each, -1: none); and the single-strip wings' end
+        offsets (Eq. 10.2)."""
         diff = self._signed_diff(q, e_p)
         mt = diff.shape[0]
         idx = -np.ones((2, mt), dtype=np.int64)
@@ -296,7 +297,7 @@ class Horseshoes:
             idx[:len(nz), k] = nz
             sgn[:len(nz), k] = diff[k, nz]
         single = np.array(self._single, dtype=float).reshape(-1, 3)
-        return (idx[0], idx[1], sgn[0], sgn[1], single[:, 0].astype(np.int64), single[:, 1].astype(np.int64),
+        return (idx, sgn, single[:, 0].astype(np.int64), single[:, 1].astype(np.int64),
                 np.ascontiguousarray(single[:, 2]))
 
     def _signed_diff(self, q, e_p):

@@ -17,10 +17,10 @@ fast = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 
 @fast
 def influence(q, e_c, e_n, vel, has_vel, air, weights, single_node, single_strip, single_sign,
-              width, mirror, core2, half_chord, own, node_a, node_b, sign_a, sign_b, out):
+              width, mirror, core2, half_chord, own, node_strip, node_sign, out):
     """Fill out (3n, n) with [A^3/4 - own, A^n, A^c] (Eq. 10.3-10.5; induced.Horseshoes.
-    influence). Node k sheds sign_a[k] Gamma_j / (4 pi) of strip node_a[k] and likewise b
-    (-1: none); weights (M, n) place the nodes (Eq. 10.2); images follow the M nodes."""
+    influence). Node k sheds node_sign[e, k] Gamma_j / (4 pi) of the strips j = node_strip[e, k],
+    e = 0, 1 (-1: none); weights (M, n) place the nodes (Eq. 10.2); images follow the M nodes."""
     n = q.shape[0]
     m = weights.shape[0]
     mt = 2 * m if mirror else m
@@ -86,74 +86,37 @@ def influence(q, e_c, e_n, vel, has_vel, air, weights, single_node, single_strip
             s = rx * epx + ry * epy + rz * epz
             col[k] = math.copysign(math.sqrt(1.0 / max(s * s, c2) + inv_xp2), s) + a_n
         for k in range(mt):
-            j = node_a[k]
-            if j >= 0:
-                sg = sign_a[k]
-                out[i, j] += sg * col[k]
-                out[n + i, j] += sg * nrm[k]
-                out[2 * n + i, j] += sg * chd[k]
-            j = node_b[k]
-            if j >= 0:
-                sg = sign_b[k]
-                out[i, j] += sg * col[k]
-                out[n + i, j] += sg * nrm[k]
-                out[2 * n + i, j] += sg * chd[k]
+            for e in range(2):
+                j = node_strip[e, k]
+                if j >= 0:
+                    sg = node_sign[e, k]
+                    out[i, j] += sg * col[k]
+                    out[n + i, j] += sg * nrm[k]
+                    out[2 * n + i, j] += sg * chd[k]
         out[i, i] += own[i]
 
 
 @fast
-def factor_real(a, idx, gain, lu, piv):
+def factor(a, idx, gain_re, gain_im, lr, li, piv):
     """LU with partial pivoting of (I - diag(gain) a) restricted to the rows and columns idx, in
-    place in lu (m, m) / piv (LAPACK getrf's convention: row k swapped with piv[k]); False when
-    singular. idx: all strips, or those that shed their own circulation (a strip that sheds a
-    given one is a unit row of the full system: its circulation is known, mst-spec 10.8)."""
+    place in lr (m, m) / piv (LAPACK getrf's convention: row k swapped with piv[k]); False when
+    singular. A complex gain (gain_im, and li for the LU's imaginary part; both None for a real
+    one) is kept in split arrays: the row updates vectorize as real arithmetic. idx: all
+    strips, or those that shed their own circulation (a strip that sheds a given one is a unit
+    row of the full system: its circulation is known, mst-spec 10.8)."""
     n = idx.shape[0]
     for i in range(n):
         ii = idx[i]
-        g = gain[ii]
-        for j in range(n):
-            lu[i, j] = -g * a[ii, idx[j]]
-        lu[i, i] += 1.0
-    for k in range(n):
-        p, big = k, abs(lu[k, k])
-        for i in range(k + 1, n):
-            v = abs(lu[i, k])
-            if v > big:
-                p, big = i, v
-        if big == 0.0:
-            return False
-        piv[k] = p
-        if p != k:
-            for j in range(n):
-                lu[k, j], lu[p, j] = lu[p, j], lu[k, j]
-        d = 1.0 / lu[k, k]
-        row_k = lu[k, k + 1:]
-        for i in range(k + 1, n):
-            f = lu[i, k] * d
-            lu[i, k] = f
-            row_i = lu[i, k + 1:]
-            for j in range(row_k.shape[0]):
-                row_i[j] -= f * row_k[j]
-    return True
-
-
-@fast
-def factor_complex(a, idx, gain_re, gain_im, lr, li, piv):
-    """factor_real for a complex gain, the LU's real and imaginary parts in lr and li (split
-    arrays: the row updates vectorize as real arithmetic)."""
-    n = idx.shape[0]
-    for i in range(n):
-        ii = idx[i]
-        gr, gi = gain_re[ii], gain_im[ii]
         for j in range(n):
             aij = a[ii, idx[j]]
-            lr[i, j] = -gr * aij
-            li[i, j] = -gi * aij
+            lr[i, j] = -gain_re[ii] * aij
+            if li is not None:
+                li[i, j] = -gain_im[ii] * aij
         lr[i, i] += 1.0
     for k in range(n):
-        p, big = k, lr[k, k] * lr[k, k] + li[k, k] * li[k, k]
+        p, big = k, _abs2(lr, li, k, k)
         for i in range(k + 1, n):
-            v = lr[i, k] * lr[i, k] + li[i, k] * li[i, k]
+            v = _abs2(lr, li, i, k)
             if v > big:
                 p, big = i, v
         if big == 0.0:
@@ -162,65 +125,93 @@ def factor_complex(a, idx, gain_re, gain_im, lr, li, piv):
         if p != k:
             for j in range(n):
                 lr[k, j], lr[p, j] = lr[p, j], lr[k, j]
-                li[k, j], li[p, j] = li[p, j], li[k, j]
-        dr, di = lr[k, k] / big, -li[k, k] / big
-        kr, ki = lr[k, k + 1:], li[k, k + 1:]
-        for i in range(k + 1, n):
-            xr, xi = lr[i, k], li[i, k]
-            fr, fi = xr * dr - xi * di, xr * di + xi * dr
-            lr[i, k], li[i, k] = fr, fi
-            ir, ii = lr[i, k + 1:], li[i, k + 1:]
-            for j in range(kr.shape[0]):
-                br, bi = kr[j], ki[j]
-                ir[j] -= fr * br - fi * bi
-                ii[j] -= fr * bi + fi * br
+                if li is not None:
+                    li[k, j], li[p, j] = li[p, j], li[k, j]
+        if li is None:
+            d = 1.0 / lr[k, k]
+            row_k = lr[k, k + 1:]
+            for i in range(k + 1, n):
+                f = lr[i, k] * d
+                lr[i, k] = f
+                row_i = lr[i, k + 1:]
+                for j in range(row_k.shape[0]):
+                    row_i[j] -= f * row_k[j]
+        else:
+            dr, di = lr[k, k] / big, -li[k, k] / big
+            kr, ki = lr[k, k + 1:], li[k, k + 1:]
+            for i in range(k + 1, n):
+                xr, xi = lr[i, k], li[i, k]
+                fr, fi = xr * dr - xi * di, xr * di + xi * dr
+                lr[i, k], li[i, k] = fr, fi
+                ir, ii = lr[i, k + 1:], li[i, k + 1:]
+                for j in range(kr.shape[0]):
+                    br, bi = kr[j], ki[j]
+                    ir[j] -= fr * br - fi * bi
+                    ii[j] -= fr * bi + fi * br
     return True
+
+
+@njit
+def _abs2(lr, li, i, j):
+    """|entry (i, j)|^2 of a real or split complex matrix."""
+    if li is None:
+        return lr[i, j] * lr[i, j]
+    return lr[i, j] * lr[i, j] + li[i, j] * li[i, j]
+
+
+@njit
+def factor_real(a, idx, gain, lu, piv):
+    """factor for a real gain."""
+    return factor(a, idx, gain, None, lu, None, piv)
+
+
+@njit
+def factor_complex(a, idx, gain_re, gain_im, lr, li, piv):
+    """factor for a complex gain, its LU in split parts."""
+    return factor(a, idx, gain_re, gain_im, lr, li, piv)
+
+
+@njit
+def _entry(lu, lu_im, i, j):
+    """Entry (i, j) of a factorization: real, or complex from its split parts."""
+    if lu_im is None:
+        return lu[i, j]
+    return complex(lu[i, j], lu_im[i, j])
+
+
+@njit
+def substitute(lu, lu_im, piv, b):
+    """x from the factorized system for b (n, k): real (lu_im None) or split complex."""
+    n, cols = b.shape
+    x = b.copy()
+    for c in range(cols):
+        for k in range(n):
+            p = piv[k]
+            if p != k:
+                x[k, c], x[p, c] = x[p, c], x[k, c]
+        for i in range(n):
+            s = x[i, c]
+            for j in range(i):
+                s -= _entry(lu, lu_im, i, j) * x[j, c]
+            x[i, c] = s
+        for i in range(n - 1, -1, -1):
+            s = x[i, c]
+            for j in range(i + 1, n):
+                s -= _entry(lu, lu_im, i, j) * x[j, c]
+            x[i, c] = s / _entry(lu, lu_im, i, i)
+    return x
 
 
 @njit
 def substitute_real(lu, piv, b):
     """x from the factorized system for b (n, k), real."""
-    n, cols = b.shape
-    x = b.copy()
-    for c in range(cols):
-        for k in range(n):
-            p = piv[k]
-            if p != k:
-                x[k, c], x[p, c] = x[p, c], x[k, c]
-        for i in range(n):
-            s = x[i, c]
-            for j in range(i):
-                s -= lu[i, j] * x[j, c]
-            x[i, c] = s
-        for i in range(n - 1, -1, -1):
-            s = x[i, c]
-            for j in range(i + 1, n):
-                s -= lu[i, j] * x[j, c]
-            x[i, c] = s / lu[i, i]
-    return x
+    return substitute(lu, None, piv, b)
 
 
 @njit
 def substitute_complex(lr, li, piv, b):
     """x from the split complex factorization for b (n, k), complex."""
-    n, cols = b.shape
-    x = b.copy()
-    for c in range(cols):
-        for k in range(n):
-            p = piv[k]
-            if p != k:
-                x[k, c], x[p, c] = x[p, c], x[k, c]
-        for i in range(n):
-            s = x[i, c]
-            for j in range(i):
-                s -= complex(lr[i, j], li[i, j]) * x[j, c]
-            x[i, c] = s
-        for i in range(n - 1, -1, -1):
-            s = x[i, c]
-            for j in range(i + 1, n):
-                s -= complex(lr[i, j], li[i, j]) * x[j, c]
-            x[i, c] = s / complex(lr[i, i], li[i, i])
-    return x
+    return substitute(lr, li, piv, b)
 
 
 @njit
@@ -246,6 +237,24 @@ def close(q, q_ref, e_n, e_n_ref, e_c, e_c_ref, vel, vel_ref, has_vel, tol_q, to
 
 
 @njit
+def _known_moved(stacked, att, sep, rhs, gain):
+    """The circulation (n,) with the given one of the strips sep (rhs: their unit rows), and the
+    right-hand side (na, 1) of the strips att with it moved across: rhs_a + gain_a A_as Gamma_s."""
+    n = rhs.shape[0]
+    gamma = np.zeros(n)
+    for s in sep:
+        gamma[s] = rhs[s]
+    b = np.empty((att.shape[0], 1))
+    for k in range(att.shape[0]):
+        i = att[k]
+        acc = 0.0
+        for s in sep:
+            acc += stacked[i, s] * gamma[s]
+        b[k, 0] = rhs[i] + gain[i] * acc
+    return gamma, b
+
+
+@njit
 def harmonic(stacked, lu, piv, lr, li, piv_c, att, sep, rhs, gain, base_re, base_im, alpha_tot, alpha_dot,
              inv_omega, theta_bar, cp_re, cp_im, speed, out):
     """The fixed-k lifting line of one set of strips (Eq. 10.9; lifting_line.LiftingLineWing.
@@ -257,19 +266,12 @@ def harmonic(stacked, lu, piv, lr, li, piv_c, att, sep, rhs, gain, base_re, base
     eliminated. out (6, n) rows alpha_lag, vortex_shift, dvx, alpha_ind, lag_input, circulation."""
     n = alpha_tot.shape[0]
     na = att.shape[0]
-    gamma = np.zeros(n)
+    gamma, b = _known_moved(stacked, att, sep, rhs, gain)
     ro = np.zeros(n)
     io = np.zeros(n)
-    for s in sep:
-        gamma[s] = rhs[s]
-    b = np.empty((na, 1))
     bc = np.empty((na, 1), dtype=np.complex128)
     for k in range(na):
         i = att[k]
-        acc = 0.0
-        for s in sep:
-            acc += stacked[i, s] * gamma[s]
-        b[k, 0] = rhs[i] + gain[i] * acc
         bc[k, 0] = complex(base_re[i], base_im[i]) * complex(alpha_tot[i] - theta_bar[i], -alpha_dot[i] * inv_omega)
     mean = substitute_real(lu, piv, b)
     osc = substitute_complex(lr, li, piv_c, bc)
@@ -313,16 +315,7 @@ def linear(stacked, lu, piv, att, sep, rhs, gain, g, offset, alpha, c1, has_c1, 
     alpha_ind, lag_input, lag_y (the filter state of that input, mst-spec 5), circulation."""
     n = alpha.shape[0]
     na = att.shape[0]
-    gamma = np.zeros(n)
-    for s in sep:
-        gamma[s] = rhs[s]
-    b = np.empty((na, 1))
-    for k in range(na):
-        i = att[k]
-        acc = 0.0
-        for s in sep:
-            acc += stacked[i, s] * gamma[s]
-        b[k, 0] = rhs[i] + gain[i] * acc
+    gamma, b = _known_moved(stacked, att, sep, rhs, gain)
     x = substitute_real(lu, piv, b)
     for k in range(na):
         gamma[att[k]] = x[k, 0]
