@@ -9,7 +9,7 @@ floating-point operations, which numpy spreads over dozens of array calls of a f
 each; compiled, the influence costs about a seventh of the numpy path and the factorizations
 about half of LAPACK's through scipy (benchmarks/aero_kernel.py, docs/validation.md section 8).
 
-The price is numba's start-up, about 0.4-0.7 s per process (its import and the first load of the
+The price is numba's start-up, about 0.4-0.8 s per process (its import and the first load of the
 cached machine code), which a short run does not earn back: the numpy path stays the default
 and the reference, and tests/test_induced_compiled.py holds the two to round-off. The kernels
 live in :mod:`.induced_kernels` (module level, so numba's on-disk cache keeps them and their
