@@ -44,9 +44,14 @@ def aero_inputs_from_config(cfg):
             induced=ac.induced, kernel=ac.kernel)
     except ValueError as exc:
         raise UserError(str(exc), key="aero") from None
-    if options.kernel == "compiled" and not induced_compiled.available():
-        raise UserError("aero.kernel = 'compiled' needs numba, which is not installed: "
-                        "pip install 'exuflap[fast]' (or numba), or set aero.kernel = 'numpy'", key="aero.kernel")
+    if options.kernel == "compiled" and options.induced == "lifting-line":
+        # imported here, once per process: a numba that is installed but refuses this numpy
+        # is told like a missing one
+        if not induced_compiled.available() or induced_compiled.kernels() is None:
+            why = induced_compiled.unavailable_reason()
+            state = f"which cannot be imported ({why})" if why else "which is not installed"
+            raise UserError(f"aero.kernel = 'compiled' needs numba, {state}: pip install 'exuflap[fast]' "
+                            "(or numba), or set aero.kernel = 'numpy'", key="aero.kernel")
     return params, options
 
 

@@ -167,18 +167,25 @@ def test_numba_version_is_recorded():
 
 
 def test_kernel_key_bad_input(monkeypatch):
-    """An unknown value names the key and the allowed values; 'compiled' without numba says
-    what to install (no traceback: a UserError); Horseshoes(compiled=True) likewise."""
+    """An unknown value names the key and the allowed values; 'compiled' without a working numba
+    says why and what to install (no traceback: a UserError); Horseshoes(compiled=True) likewise."""
     with pytest.raises(UserError, match=r"aero\.kernel.*'numpy', 'compiled'"):
         RunConfig().with_overrides({"aero.kernel": "cython"})
     with pytest.raises(ValueError, match="kernel.*'numpy', 'compiled'"):
         AeroOptions(kernel="cython")
     from exuflap import aero_config
 
-    monkeypatch.setattr(induced_compiled, "available", lambda: False)
     cfg = RunConfig().with_overrides({"aero.induced": "lifting-line", "aero.kernel": "compiled"})
-    with pytest.raises(UserError, match=r"aero\.kernel.*exuflap\[fast\]"):
-        aero_config.aero_inputs_from_config(cfg)
+    with monkeypatch.context() as m:
+        m.setattr(induced_compiled, "available", lambda: False)
+        with pytest.raises(UserError, match=r"aero\.kernel.*not installed.*exuflap\[fast\]"):
+            aero_config.aero_inputs_from_config(cfg)
+    # installed, but it will not import (e.g. a numba that refuses this numpy): its reason told
     monkeypatch.setattr(induced_compiled, "kernels", lambda: None)
+    monkeypatch.setattr(induced_compiled, "unavailable_reason", lambda: "Numba needs NumPy 2.3 or less")
+    with pytest.raises(UserError, match=r"aero\.kernel.*cannot be imported.*NumPy 2\.3.*exuflap\[fast\]"):
+        aero_config.aero_inputs_from_config(cfg)
+    # the uniform model has no compiled path: the key asks for nothing there
+    aero_config.aero_inputs_from_config(RunConfig().with_overrides({"aero.kernel": "compiled"}))
     with pytest.raises(RuntimeError, match="numba"):
         ind.Horseshoes(np.ones(3), np.ones(3), compiled=True)

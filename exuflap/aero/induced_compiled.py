@@ -26,22 +26,28 @@ from types import SimpleNamespace
 _lock = threading.Lock()
 _kernels = None
 _tried = False
+_why = None            # why the kernels could not be loaded (the ImportError's text)
 
 
 def kernels():
     """The compiled kernels (a namespace of numba functions), or None when numba cannot be
     imported. Loaded once per process."""
-    global _kernels, _tried
+    global _kernels, _tried, _why
     if _tried:
         return _kernels
     with _lock:
         if not _tried:
             try:
                 _kernels = _build()
-            except ImportError:
-                _kernels = None
+            except ImportError as exc:      # numba missing, or one that refuses this numpy
+                _kernels, _why = None, str(exc) or type(exc).__name__
             _tried = True
     return _kernels
+
+
+def unavailable_reason():
+    """Why :func:`kernels` gave None (the ImportError's text), or None."""
+    return _why
 
 
 def available() -> bool:
