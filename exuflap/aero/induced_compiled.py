@@ -2,12 +2,14 @@
 mst-spec 10.3, 10.7, 10.8).
 
 The equations are :mod:`exuflap.aero.induced`'s: the same influence matrices (Eq. 10.3-10.5), LU
-factorizations and substitutions of the lifting-line system (Eq. 10.7), fixed-k solution
-(Eq. 10.9) and reuse test of the influence (mst-spec 10.8), as loops compiled by numba (the
-optional extra ``exuflap[fast]``). At 40 strips each of them is a few hundred to a few thousand
-floating-point operations, which numpy spreads over dozens of array calls of a few microseconds
-each; compiled, the influence costs about a seventh of the numpy path and the factorizations
-about half of LAPACK's through scipy (benchmarks/aero_kernel.py, docs/validation.md section 8).
+factorizations and substitutions of the lifting-line system (Eq. 10.7), fixed-k (Eq. 10.9) and
+filter-lag solutions and reuse test of the influence (mst-spec 10.8), as loops compiled by numba
+(the optional extra ``exuflap[fast]``). At 40 strips each of them is a few hundred to a few
+thousand floating-point operations, which numpy spreads over dozens of array calls of a few
+microseconds each; compiled, the influence costs about a sixth of the numpy path and the
+factorizations about half of LAPACK's through scipy, and the solves factorize only the strips
+that solve for their own circulation (a separated strip's is given, Eq. 10.10)
+(benchmarks/aero_kernel.py, docs/validation.md section 8).
 
 The price is numba's start-up, about 0.4-0.8 s per process (its import and the first load of the
 cached machine code), which a short run does not earn back: the numpy path stays the default
