@@ -64,25 +64,17 @@ class Influence:
         self._factors = {}
         self._compiled = compiled            # induced_compiled.kernels(), or None: LAPACK
 
-    def factors(self, gain, key=None, parts=None):
-        """The LU factorization of I - diag(gain) A^3/4, made once per distinct gain: LAPACK's
-        (lu, piv, complex?), or the compiled kernels' ('r', lu, piv) / ('c', lu_re, lu_im, piv).
-        ``key``: bytes that identify this gain (the caller's, when it keeps its gains; default
-        the gain's own); ``parts``: a complex gain's real and imaginary parts, contiguous."""
+    def solve(self, gain, rhs):
+        """Gamma from (I - diag(gain) A^3/4) Gamma = rhs (Eq. 10.7), factorizing once per
+        distinct gain (real or complex (n,)); rhs (n,) or (n, k)."""
         gain = np.asarray(gain)
-        key = (gain.dtype.char, gain.tobytes()) if key is None else key
+        key = (gain.dtype.char, gain.tobytes())
         got = self._factors.get(key)
         if got is None:
             if len(self._factors) >= 4:       # mean and oscillation, attached and weighted
                 self._factors.pop(next(iter(self._factors)))
             got = self._factors[key] = (_factorize(self.collocation, gain) if self._compiled is None
-                                        else factorize_compiled(self._compiled, self.collocation, gain, parts))
-        return got
-
-    def solve(self, gain, rhs):
-        """Gamma from (I - diag(gain) A^3/4) Gamma = rhs (Eq. 10.7), factorizing once per
-        distinct gain (real or complex (n,)); rhs (n,) or (n, k)."""
-        got = self.factors(gain)
+                                        else factorize_compiled(self._compiled, self.collocation, gain))
         if self._compiled is None:
             return _substitute(got, rhs)
         return _substitute_compiled(self._compiled, got, rhs)
@@ -185,7 +177,6 @@ class Horseshoes:
         if compiled and self.compiled is None:
             raise RuntimeError("induced.Horseshoes: the compiled kernels need numba (pip install 'exuflap[fast]')")
         self._scatter = None                                 # compiled node -> strip map
-        self._half_chord = 0.5 * c
 
     def influence(self, geometry: StripGeometry, air_velocity) -> Influence:
         """Influence matrices at this evaluation (mst-spec Eq. 10.3-10.5).
@@ -281,7 +272,7 @@ class Horseshoes:
         out = np.empty((3 * self.n, self.n))
         self.compiled.influence(q, e_c, e_n, np.asarray(vel, dtype=float) if has_vel else q, has_vel, air,
                                 self._weights, s_node, s_strip, s_sign, self.width, self.mirror, self._core2,
-                                self._half_chord, self._own, node_strip, node_sign, out)
+                                self._inv_xp2[:, 0], self._own, node_strip, node_sign, out)
         return Influence(out, self.compiled)
 
     def _node_scatter(self, q, e_p):
@@ -357,17 +348,15 @@ def _substitute(factors, rhs):
     return x
 
 
-def factorize_compiled(kern, a, gain, parts=None, idx=None):
-    """_factorize by the compiled kernels: ('r', lu, piv) or ('c', lu_re, lu_im, piv); parts: a
-    complex gain's (real, imaginary) parts, contiguous, when the caller has them; idx: the rows
-    and columns of the system to factorize (default all)."""
+def factorize_compiled(kern, a, gain, idx=None):
+    """_factorize by the compiled kernels: ('r', lu, piv) or ('c', lu_re, lu_im, piv); idx: the
+    rows and columns of the system to factorize (default all)."""
     idx = np.arange(a.shape[0]) if idx is None else idx
     n = idx.shape[0]
     piv = np.empty(n, dtype=np.int64)
     if gain.dtype.kind == "c":
         lr, li = np.empty((n, n)), np.empty((n, n))
-        g_re, g_im = (np.ascontiguousarray(gain.real), np.ascontiguousarray(gain.imag)) if parts is None else parts
-        ok = kern.factor_complex(a, idx, g_re, g_im, lr, li, piv)
+        ok = kern.factor_complex(a, idx, np.ascontiguousarray(gain.real), np.ascontiguousarray(gain.imag), lr, li, piv)
         got = ("c", lr, li, piv)
     else:
         lu = np.empty((n, n))

@@ -17,10 +17,11 @@ fast = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 
 @fast
 def influence(q, e_c, e_n, vel, has_vel, air, weights, single_node, single_strip, single_sign,
-              width, mirror, core2, half_chord, own, node_strip, node_sign, out):
+              width, mirror, core2, inv_xp2, own, node_strip, node_sign, out):
     """Fill out (3n, n) with [A^3/4 - own, A^n, A^c] (Eq. 10.3-10.5; induced.Horseshoes.
     influence). Node k sheds node_sign[e, k] Gamma_j / (4 pi) of the strips j = node_strip[e, k],
-    e = 0, 1 (-1: none); weights (M, n) place the nodes (Eq. 10.2); images follow the M nodes."""
+    e = 0, 1 (-1: none); weights (M, n) place the nodes (Eq. 10.2); images follow the M nodes;
+    inv_xp2 = 1 / x_p^2 per strip, x_p = c/2 (Eq. 10.4)."""
     n = q.shape[0]
     m = weights.shape[0]
     mt = 2 * m if mirror else m
@@ -68,7 +69,6 @@ def influence(q, e_c, e_n, vel, has_vel, air, weights, single_node, single_strip
         enx, eny, enz = e_n[i, 0], e_n[i, 1], e_n[i, 2]
         ecx, ecy, ecz = e_c[i, 0], e_c[i, 1], e_c[i, 2]
         epx, epy, epz = e_p[i, 0], e_p[i, 1], e_p[i, 2]
-        inv_xp2 = 1.0 / (half_chord[i] * half_chord[i])
         # branch-free over the nodes (the loop vectorizes), then scattered to the strips
         for k in range(mt):
             rx, ry, rz = qx - nx[k], qy - ny[k], qz - nz[k]
@@ -84,7 +84,7 @@ def influence(q, e_c, e_n, vel, has_vel, air, weights, single_node, single_strip
             chd[k] = (cx * ecx + cy * ecy + cz * ecz) * f
             # the lifting-surface legs of the 3/4-chord point (Eq. 10.4), |s| held above the core
             s = rx * epx + ry * epy + rz * epz
-            col[k] = math.copysign(math.sqrt(1.0 / max(s * s, c2) + inv_xp2), s) + a_n
+            col[k] = math.copysign(math.sqrt(1.0 / max(s * s, c2) + inv_xp2[i]), s) + a_n
         for k in range(mt):
             for e in range(2):
                 j = node_strip[e, k]

@@ -47,6 +47,28 @@ class LiftingLineState(NamedTuple):
     circulation: np.ndarray
 
 
+class _Gains(NamedTuple):
+    """What the fixed-k solution keeps per set of weights w (LiftingLineWing._harmonic)."""
+
+    key: bytes                 # w.tobytes()
+    gain: np.ndarray           # w pi c
+    gain_cp: np.ndarray        # w pi c C*
+    rhs_mean: np.ndarray       # w pi c U (theta_bar + alpha0)
+    base_cp: np.ndarray        # w pi c C* U
+    one_minus_w: np.ndarray
+    base_re: np.ndarray        # base_cp's real and imaginary parts, contiguous (compiled kernels)
+    base_im: np.ndarray
+    att: np.ndarray            # strips that solve for their circulation (w != 0) ...
+    sep: np.ndarray            # ... and those that shed a given one (w == 0: unit rows, Eq. 10.10)
+
+
+def _solving(w):
+    """(att, sep): the strips of weights w that solve for their circulation, and those that shed
+    a given one (weight 0: their rows of the system are unit rows, which the compiled solves
+    eliminate)."""
+    return np.flatnonzero(w != 0.0), np.flatnonzero(w == 0.0)
+
+
 class LiftingLineWing:
     """Run constants of the lifting line for a set of strips (mst-spec 10).
 
@@ -87,8 +109,7 @@ class LiftingLineWing:
         self._tol_rel_v = RELATIVE_TOLERANCE * self.U
         self._step = None                                               # filter step factors
         self._weights = None                                            # fixed-k gains per weights
-        self._facts = []                                                # [(influence, weights, LUs)]
-        self._lin_facts = []                                            # the same for the filter
+        self._facts = []                                 # [(influence, gains key, LUs)]: _compiled_factors
         self._weight_obj = None                                         # the weights of _weights
         self._cp_re, self._cp_im = self.c_prime.real.copy(), self.c_prime.imag.copy()
 
@@ -178,35 +199,29 @@ class LiftingLineWing:
             # keeps its gains without comparing)
             w = np.ones(n) if weight is None else np.asarray(weight, dtype=float)
             key = w.tobytes()
-            if got is None or got[0] != key:
+            if got is None or got.key != key:
                 gain = w * (math.pi * self.chord)                       # w pi c (= base / U)
                 gain_cp = gain * self.c_prime
                 base_cp = gain_cp * self.U
-                # the strips that shed a given circulation (weight 0: unit rows of the system,
-                # eliminated by the compiled solve) and those that solve for theirs
-                sep = np.flatnonzero(w == 0.0)
-                att = np.flatnonzero(w != 0.0)
-                got = self._weights = (key, gain, gain_cp, (gain * self.U) * (self.theta_bar + self.alpha0),
-                                       base_cp, 1.0 - w, base_cp.real.copy(), base_cp.imag.copy(),
-                                       gain_cp.real.copy(), gain_cp.imag.copy(), att, sep)
+                got = self._weights = _Gains(key, gain, gain_cp, (gain * self.U) * (self.theta_bar + self.alpha0),
+                                             base_cp, 1.0 - w, base_cp.real.copy(), base_cp.imag.copy(),
+                                             *_solving(w))
             self._weight_obj = weight
-        _, gain, gain_cp, rhs_mean, base_cp, one_minus_w, base_re, base_im = got[:8]
-        rhs = rhs_mean if shed_fixed is None else rhs_mean + one_minus_w * shed_fixed
+        gain, gain_cp, base_cp = got.gain, got.gain_cp, got.base_cp
+        rhs = got.rhs_mean if shed_fixed is None else got.rhs_mean + got.one_minus_w * shed_fixed
         kern = self.horseshoes.compiled
         if kern is not None:
-            att, sep = got[10], got[11]
-            fact = next((f for f in self._facts if f[0] is infl and f[1] is got), None)
-            if fact is None:
+            att, sep = got.att, got.sep
+
+            def factorize():
                 # the two factorizations of this influence and these weights, of the rows that
-                # solve for their circulation (the last two kept: the attached-flow solution for
-                # the regime tests and the weighted one, on one influence)
+                # solve for their circulation
                 idx = att if sep.size else None
-                fact = (infl, got, _factorize_compiled(kern, infl.collocation, gain, idx=idx)[1:],
-                        _factorize_compiled(kern, infl.collocation, gain_cp, parts=(got[8], got[9]), idx=idx)[1:])
-                self._facts = [fact] + self._facts[:1]
-            (lu, piv), (lr, li, piv_c) = fact[2], fact[3]
+                return (_factorize_compiled(kern, infl.collocation, gain, idx=idx)[1:],
+                        _factorize_compiled(kern, infl.collocation, gain_cp, idx=idx)[1:])
+            (lu, piv), (lr, li, piv_c) = self._compiled_factors(infl, b"h" + got.key, factorize)
             out = np.empty((6, n))
-            kern.harmonic(infl.stacked, lu, piv, lr, li, piv_c, att, sep, rhs, gain, base_re, base_im,
+            kern.harmonic(infl.stacked, lu, piv, lr, li, piv_c, att, sep, rhs, gain, got.base_re, got.base_im,
                           np.asarray(alpha_tot, dtype=float), np.asarray(alpha_dot, dtype=float), 1.0 / self.omega,
                           self._theta_bar_c, self._cp_re, self._cp_im, self.U, out)
             return LiftingLineState(out[0], out[1], out[2], out[3], out[4], None, out[5])
@@ -235,15 +250,11 @@ class LiftingLineWing:
         g = np.asarray(lag.gain, dtype=float)
         wpc = w * (math.pi * self.chord)
         gain = wpc * g                                          # base g / U
-        key = gain.tobytes()
-        fact = next((f for f in self._lin_facts if f[0] is infl and f[1] == key), None)
-        if fact is None:
-            sep = np.flatnonzero(w == 0.0)
-            att = np.flatnonzero(w != 0.0)
-            fact = (infl, key, _factorize_compiled(kern, infl.collocation, gain, idx=att if sep.size else None)[1:],
-                    att, sep)
-            self._lin_facts = [fact] + self._lin_facts[:1]
-        (lu, piv), att, sep = fact[2], fact[3], fact[4]
+
+        def factorize():
+            att, sep = _solving(w)
+            return _factorize_compiled(kern, infl.collocation, gain, idx=att if sep.size else None)[1:] + (att, sep)
+        lu, piv, att, sep = self._compiled_factors(infl, b"l" + gain.tobytes(), factorize)
         alpha_tot = np.asarray(alpha_tot, dtype=float)
         offset = np.asarray(lag.offset, dtype=float)
         rhs = (wpc * self.U) * (g * alpha_tot + offset + self.alpha0)
@@ -253,6 +264,16 @@ class LiftingLineWing:
         kern.linear(infl.stacked, lu, piv, att, sep, rhs, gain, g, offset, alpha_tot,
                     0.0 if c1 is None else float(c1), c1 is not None, self.U, out)
         return LiftingLineState(out[0], out[1], out[2], out[3], out[4], out[5], out[6])
+
+    def _compiled_factors(self, infl, key, factorize):
+        """The compiled factorizations of this influence for the gains ``key`` names, made by
+        ``factorize()`` when not kept; the last two are kept (over a step, the attached-flow
+        solution for the regime tests and the weighted one share an influence)."""
+        got = next((f for i, k, f in self._facts if i is infl and k == key), None)
+        if got is None:
+            got = factorize()
+            self._facts = [(infl, key, got)] + self._facts[:1]
+        return got
 
     def _step_factors(self, dt, copies):
         """exp(-x) and (1 - exp(-x))/x, x = rate dt, per strip (kept for the last step size)."""

@@ -433,7 +433,7 @@ class FFRFWing(WingModel):
         return (np.concatenate([np.einsum("rcm,ck->mrk", P, B[3:6]), f_vel]),
                 np.concatenate([np.einsum("rcm,ck->mrk", P, B[6:9]), f_acc]))
 
-    def modal_force(self, f_le, f_te, R=None):
+    def modal_force(self, f_le, f_te):
         """Generalized forces of strip point forces on the modes of :meth:`mode_row_changes`
         (state of the last :meth:`strip_rows`): :meth:`modal_forces` of one copy."""
         return self.modal_forces(f_le, f_te)

@@ -381,7 +381,7 @@ class SparWing(WingModel):
         d_vel[1::2, 2 * n:, 3:6] = self.side * row_cross(da, e_p[None])
         return d_vel, d_acc
 
-    def modal_force(self, f_le, f_te, R=None):
+    def modal_force(self, f_le, f_te):
         """Generalized forces of the strip point forces on the modes of :meth:`mode_row_changes`
         (state of the last :meth:`strip_rows`)."""
         return self.modal_forces(f_le, f_te)
