@@ -101,6 +101,9 @@ def variants(RunConfig, root="."):
         # from before the key, or without numba, skip it
         **({"lifting-line-compiled": _replace(d, aero={"induced": "lifting-line", "kernel": "compiled"})}
            if _has_compiled_kernel(d) else {}),
+        # the default with the compiled kernels (aero.kernel): the wings' section states and
+        # load application compiled, the uniform strip kernel in numpy
+        **({"compiled": _replace(d, aero={"kernel": "compiled"})} if _has_compiled_kernel(d) else {}),
         # the earlier default numerics (1 ms step, Newton tolerance 1e-6), for before/after
         "step-1ms-tol1e-6": _replace(d, solver={"step_s": 1e-3, "relative_tolerance": 1e-6}),
         "spar-film": spar,

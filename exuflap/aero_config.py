@@ -44,7 +44,7 @@ def aero_inputs_from_config(cfg):
             induced=ac.induced, kernel=ac.kernel)
     except ValueError as exc:
         raise UserError(str(exc), key="aero") from None
-    if options.kernel == "compiled" and options.induced == "lifting-line":
+    if options.kernel == "compiled" and ac.model != "none":
         # imported here, once per process: a numba that is installed but refuses this numpy
         # is told like a missing one
         if not induced_compiled.available() or induced_compiled.kernels() is None:

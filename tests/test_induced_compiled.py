@@ -180,12 +180,15 @@ def test_kernel_key_bad_input(monkeypatch):
         m.setattr(induced_compiled, "available", lambda: False)
         with pytest.raises(UserError, match=r"aero\.kernel.*not installed.*exuflap\[fast\]"):
             aero_config.aero_inputs_from_config(cfg)
+        # the uniform model too: the section states and load application compile with it
+        with pytest.raises(UserError, match=r"aero\.kernel.*not installed"):
+            aero_config.aero_inputs_from_config(RunConfig().with_overrides({"aero.kernel": "compiled"}))
     # installed, but it will not import (e.g. a numba that refuses this numpy): its reason told
     monkeypatch.setattr(induced_compiled, "kernels", lambda: None)
     monkeypatch.setattr(induced_compiled, "unavailable_reason", lambda: "Numba needs NumPy 2.3 or less")
     with pytest.raises(UserError, match=r"aero\.kernel.*cannot be imported.*NumPy 2\.3.*exuflap\[fast\]"):
         aero_config.aero_inputs_from_config(cfg)
-    # the uniform model has no compiled path: the key asks for nothing there
-    aero_config.aero_inputs_from_config(RunConfig().with_overrides({"aero.kernel": "compiled"}))
+    # the air off: no strip evaluations, the key asks for nothing
+    aero_config.aero_inputs_from_config(RunConfig().with_overrides({"aero.kernel": "compiled", "aero.model": "none"}))
     with pytest.raises(RuntimeError, match="numba"):
         ind.Horseshoes(np.ones(3), np.ones(3), compiled=True)

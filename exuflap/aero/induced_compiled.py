@@ -61,7 +61,8 @@ def available() -> bool:
 
 def _build():
     from . import induced_kernels as k
+    from . import section_kernels
 
-    return SimpleNamespace(influence=k.influence, factor_real=k.factor_real, factor_complex=k.factor_complex,
-                           substitute_real=k.substitute_real, substitute_complex=k.substitute_complex,
+    return SimpleNamespace(sections=section_kernels.sections, influence=k.influence, factor_real=k.factor_real,
+                           factor_complex=k.factor_complex, substitute_real=k.substitute_real, substitute_complex=k.substitute_complex,
                            close=k.close, harmonic=k.harmonic, linear=k.linear)

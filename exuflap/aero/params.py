@@ -132,7 +132,8 @@ class AeroOptions:
                       both wings' instantaneous strips, circulation per evaluation (mst-spec 10)
     kernel            'numpy' | 'compiled': the lifting line's per-evaluation work in numpy, or in
                       numba-compiled loops (exuflap.aero.induced_compiled; the same results to
-                      round-off); the uniform model has numpy only
+                      round-off); the uniform model's strip kernel has numpy only (the coupling's
+                      section states and the ffrf wing's load application compile with either)
     """
 
     model: str = "mst-stall"

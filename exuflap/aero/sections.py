@@ -70,7 +70,7 @@ def concatenate(states) -> SectionState:
     return SectionState(**{k: np.concatenate([getattr(s, k) for s in states]) for k in FIELDS})
 
 
-def sections_from_rows(rows, sides) -> SectionState:
+def sections_from_rows(rows, sides, *, compiled=None) -> SectionState:
     """Section states of one or more wings from their strip rows.
 
     ``rows``: list of (3n_i, 9) arrays [P, V, A] (position, velocity, acceleration, global) of
@@ -81,7 +81,13 @@ def sections_from_rows(rows, sides) -> SectionState:
     theta_dot = -(v_TE - v_LE) . e_n / c and its rate with the chord-length rate neglected (the
     chord is nearly inextensible). Several wings in one call: the same vectorized work for all
     strips at once.
+
+    ``compiled``: the kernels of :func:`exuflap.aero.induced_compiled.kernels` (``aero.kernel =
+    "compiled"``): the same arithmetic strip by strip in one compiled loop (about a tenth of this
+    numpy path's time at 40 strips; the same state to round-off); wings of equal strip counts.
     """
+    if compiled is not None:
+        return _sections_compiled(compiled, rows, sides)
     ns = [len(X) // 3 for X in rows]
     if len(rows) == 1:
         X, n = rows[0], ns[0]
@@ -112,3 +118,12 @@ def sections_from_rows(rows, sides) -> SectionState:
     theta_ddot = -(row_dot(a_te - a_le, e_n) + row_dot(dv, en_t)) * inv_c
     return SectionState(p_le=p_le, v_le=v_le, a_le=a_le, e_c=e_c, e_n=e_n, theta_dot=theta_dot,
                         theta_ddot=theta_ddot, p_te=p_te, v_te=v_te, a_te=a_te)
+
+
+def _sections_compiled(kernels, rows, sides) -> SectionState:
+    R = rows[0][None] if len(rows) == 1 else np.stack(rows)
+    m = R.shape[0] * (R.shape[1] // 3)
+    vec, rate = np.empty((8, m, 3)), np.empty((2, m))
+    kernels.sections(R, np.asarray(sides, float), vec, rate)
+    return SectionState(p_le=vec[0], v_le=vec[1], a_le=vec[2], e_c=vec[3], e_n=vec[4], theta_dot=rate[0],
+                        theta_ddot=rate[1], p_te=vec[5], v_te=vec[6], a_te=vec[7])

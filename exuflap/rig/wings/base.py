@@ -169,6 +169,17 @@ def sparse_container(A):
     return mc
 
 
+def compiled_kernels(cfg):
+    """The compiled kernels (``exuflap.aero.induced_compiled.kernels()``) when the run asks for
+    them (``aero.kernel = "compiled"``) and numba loads, else None (the numpy path). The config
+    edge (``aero_config``) has already told the user when numba is missing."""
+    if cfg.aero.kernel != "compiled":
+        return None
+    from ...aero import induced_compiled
+
+    return induced_compiled.kernels()
+
+
 def skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 

@@ -10,8 +10,8 @@ from ...aero.sections import SectionState, row_cross, sections_from_rows
 from ...errors import UserError
 from ..exudyn_module import argument_checks
 from ...threads import one_blas_thread
-from .base import (BATCHED_SECTIONS, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, hat_weights,
-                   skew, sparse_container, stiffness_damping_beta)
+from .base import (BATCHED_SECTIONS, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, compiled_kernels,
+                   hat_weights, skew, sparse_container, stiffness_damping_beta)
 from .ffrf_frame import N_FRAME_MODES, coordinate_map, frame_forces, frame_row_changes
 from .modes import mode_list, plate_tip_measures
 from .section import spar_tube
@@ -171,7 +171,8 @@ class FFRFWing(WingModel):
     @classmethod
     def section_states(cls, wings, mbs) -> SectionState:
         """All strips of several ffrf wings in one vectorized pass (``batched_sections``)."""
-        return sections_from_rows([w.strip_rows(mbs) for w in wings], [w.side for w in wings])
+        return sections_from_rows([w.strip_rows(mbs) for w in wings], [w.side for w in wings],
+                                  compiled=wings[0]._kernels)
 
     # -- construction ---------------------------------------------------------------------
     def __init__(self, mbs, cfg, side, mount, strip_y, *, gravity=True):
@@ -262,6 +263,14 @@ class FFRFWing(WingModel):
         self._M_aero = self._D_aero = None
         self._read = None
         self._frame_state = self._frame_rates = None   # strip_rows: frame origin, R, local omega, rows; coordinate rates
+        # aero.kernel = "compiled": the residual path's arithmetic (strip rows, section states, loads)
+        # as compiled loops (ffrf_kernels); None: numpy
+        self._kernels = compiled_kernels(cfg)
+        self._wing_kernels = None
+        if self._kernels is not None:
+            from . import ffrf_kernels
+
+            self._wing_kernels = ffrf_kernels
         self._edge_rows_last = None      # (stations, rows) of the last edge_points(mbs, y_m) call
         # node masses m_i (column sums of M_w) summed for momentum_rate: m, sum m_i x_ref,i,
         # sum m_i Psi_i (3 x modes)
@@ -345,6 +354,8 @@ class FFRFWing(WingModel):
         # frame-local angular velocity; the angular acceleration is read global (EP nodes offer
         # no local one) and turned with R^T, as _frame does
         om_l = np.asarray(g(nr, ot.AngularVelocityLocal))
+        if self._wing_kernels is not None:
+            return self._strip_rows_compiled(mbs, p0, v0, a0, R, om_l, g(nr, ot.AngularAcceleration))
         Sw = skew(om_l)
         Sa = skew(R.T @ g(nr, ot.AngularAcceleration))
         Q = np.array([g(nm, ot.Coordinates), g(nm, ot.Coordinates_t), g(nm, ot.Coordinates_tt)]).T
@@ -368,8 +379,25 @@ class FFRFWing(WingModel):
             self._frame_rates = self._read_frame_rates(mbs)
         return out
 
+    def _strip_rows_compiled(self, mbs, p0, v0, a0, R, om_l, al_g):
+        # strip_rows' arithmetic in one compiled loop (ffrf_kernels.strip_rows); the same reads kept
+        import exudyn as exu
+
+        ot = exu.OutputVariableType
+        g, nm = mbs.GetNodeOutput, self.node_modal
+        Q = np.array([g(nm, ot.Coordinates), g(nm, ot.Coordinates_t), g(nm, ot.Coordinates_tt)]).T
+        self._read = (R, Q)
+        out, B = np.empty((len(self._x_s), 9)), np.empty((9, 9))
+        self._wing_kernels.strip_rows(np.asarray(p0), np.asarray(v0), np.asarray(a0), R, om_l, np.asarray(al_g),
+                                      Q, self._Psi_s, self._x_s, self._w_sum, out, B)
+        self._last_R, self._last_B = R, B
+        self._frame_state = (np.asarray(p0), R, om_l, out)
+        if self._M_aero is not None:
+            self._frame_rates = self._read_frame_rates(mbs)
+        return out
+
     def section_state(self, mbs) -> SectionState:
-        return sections_from_rows([self.strip_rows(mbs)], [self.side])
+        return sections_from_rows([self.strip_rows(mbs)], [self.side], compiled=self._kernels)
 
     def _read_R_Q(self, mbs):
         import exudyn as exu
@@ -387,16 +415,22 @@ class FFRFWing(WingModel):
         f_le, f_te = self._check_loads(f_le, f_te)
         R, Qr = self._read if (same_iterate and self._read is not None) else self._read_R_Q(mbs)
         q = Qr[:, 0]
-        # strip points in the frame (current deformation), the forces in frame axes
-        x = self._x_pts + (self._Psi_pts @ q).reshape(-1, 3)
-        f = np.concatenate([f_le, f_te])
-        f_loc = f @ R                                   # R^T f_i, row-wise
-        C = x.T @ f_loc                                 # sum_i x_i f_i^T: its skew part is sum x_i x f_i
-        m_loc = np.array([C[1, 2] - C[2, 1], C[2, 0] - C[0, 2], C[0, 1] - C[1, 0]])
-        mbs.SetLoadParameter(self.load_frame_force, "loadVector", f.sum(0))
-        mbs.SetLoadParameter(self.load_frame_torque, "loadVector", R @ m_loc)
-        Q = np.zeros(self._nf + Qr.shape[0])
-        Q[self._nf:] = f_loc.ravel() @ self._Psi_pts
+        if self._wing_kernels is not None:
+            force, torque, Q = np.empty(3), np.empty(3), np.empty(self._nf + Qr.shape[0])
+            self._wing_kernels.strip_loads(f_le, f_te, R, np.ascontiguousarray(q), self._x_pts, self._Psi_pts,
+                                           self._nf, force, torque, Q)
+        else:
+            # strip points in the frame (current deformation), the forces in frame axes
+            x = self._x_pts + (self._Psi_pts @ q).reshape(-1, 3)
+            f = np.concatenate([f_le, f_te])
+            f_loc = f @ R                                   # R^T f_i, row-wise
+            C = x.T @ f_loc                                 # sum_i x_i f_i^T: its skew part is sum x_i x f_i
+            m_loc = np.array([C[1, 2] - C[2, 1], C[2, 0] - C[0, 2], C[0, 1] - C[1, 0]])
+            force, torque = f.sum(0), R @ m_loc
+            Q = np.zeros(self._nf + Qr.shape[0])
+            Q[self._nf:] = f_loc.ravel() @ self._Psi_pts
+        mbs.SetLoadParameter(self.load_frame_force, "loadVector", force)
+        mbs.SetLoadParameter(self.load_frame_torque, "loadVector", torque)
         if self._M_aero is not None:
             # The aerodynamic load derivatives sit in the object's mass and damping matrices
             # (set_aero_matrices) only for Newton's iteration matrix: the same terms at the

@@ -1,0 +1,95 @@
+"""The coupling's compiled residual path (``aero.kernel = "compiled"``) against the numpy path it
+replaces: section states from strip rows (exuflap.aero.section_kernels), the ffrf wing's strip
+rows and load application (exuflap.rig.wings.ffrf_kernels), and the default rig case with the
+uniform model and with the lifting line."""
+import numpy as np
+import pytest
+
+from exuflap.aero import induced_compiled
+from exuflap.aero.sections import FIELDS, sections_from_rows
+from exuflap.config import RunConfig
+
+# numba is part of the test install (README: .[test,dask,fast]); without it these tests fail
+
+
+def _rows(rng, n):
+    """(3n, 9) strip rows of a twisted, moving wing: LE points, TE points a chord behind with
+    a pitch, span tangents with their rates."""
+    X = rng.normal(scale=0.3, size=(3 * n, 9))
+    X[n:2 * n, 0] = X[:n, 0] + 0.2 + 0.02 * rng.normal(size=n)
+    X[2 * n:, 1] += 1.0
+    return X
+
+
+@pytest.mark.parametrize("nw", [1, 2])
+def test_section_states_equal_the_numpy_path(nw):
+    rng = np.random.default_rng(3 + nw)
+    rows, sides = [_rows(rng, 7) for _ in range(nw)], [1, -1][:nw]
+    ref = sections_from_rows(rows, sides)
+    got = sections_from_rows(rows, sides, compiled=induced_compiled.kernels())
+    for k in FIELDS:
+        a, b = getattr(got, k), getattr(ref, k)
+        assert a.shape == b.shape, k
+        assert np.abs(a - b).max() <= 1e-13 * max(1.0, np.abs(b).max()), k
+    # the frames are unit and orthogonal; theta_dot is the TE's normal velocity over the chord
+    assert np.allclose(np.einsum("ij,ij->i", got.e_n, got.e_n), 1.0, atol=1e-14)
+    assert np.abs(np.einsum("ij,ij->i", got.e_n, got.e_c)).max() < 1e-14
+    c = np.linalg.norm(got.p_te - got.p_le, axis=1)
+    assert np.allclose(got.theta_dot, -np.einsum("ij,ij->i", got.v_te - got.v_le, got.e_n) / c, rtol=1e-13)
+
+
+def _ffrf_rig(kernel):
+    import exudyn as exu
+
+    from exuflap.rig.solver import strip_stations
+    from exuflap.rig.stand import build_rig
+
+    cfg = RunConfig().with_overrides({"aero.kernel": kernel})
+    mbs = exu.SystemContainer().AddSystem()
+    rig = build_rig(mbs, cfg, strip_stations(cfg))
+    mbs.Assemble()
+    return mbs, rig
+
+
+def test_ffrf_strip_rows_and_loads_equal_the_numpy_path():
+    """One moving, deformed state (random coordinates and rates) in two rigs: the compiled strip
+    rows (and their row map B) and the frame force, torque and modal forces of the same strip
+    loads equal the numpy path's to round-off."""
+    rigs = {k: _ffrf_rig(k) for k in ("numpy", "compiled")}
+    n_ode2 = len(rigs["numpy"][0].systemData.GetODE2Coordinates())
+    rng = np.random.default_rng(11)
+    state = [rng.normal(scale=s, size=n_ode2) for s in (1e-3, 1e-1, 10.0)]
+    out = {}
+    for k, (mbs, rig) in rigs.items():
+        sd = mbs.systemData
+        sd.SetODE2Coordinates(state[0])
+        sd.SetODE2Coordinates_t(state[1])
+        sd.SetODE2Coordinates_tt(state[2])
+        w = rig.wings[0]
+        assert (w._wing_kernels is not None) == (k == "compiled")
+        rows = w.strip_rows(mbs)
+        B = w._last_B.copy()
+        f = np.random.default_rng(5).normal(size=(2, w.n, 3))
+        w.apply_strip_loads(mbs, f[0], f[1], same_iterate=True)
+        out[k] = (rows, B, np.asarray(mbs.GetLoadParameter(w.load_frame_force, "loadVector")),
+                  np.asarray(mbs.GetLoadParameter(w.load_frame_torque, "loadVector")),
+                  np.asarray(mbs.GetObjectParameter(w.modal_force_object, "forceVector")))
+    assert np.abs(out["numpy"][0]).max() > 1.0           # a state that moves every row
+    for a, b in zip(out["compiled"], out["numpy"]):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("induced", ["uniform", "lifting-line"])
+def test_default_rig_case_equals_the_numpy_path(induced):
+    """The default case (ffrf, implicit coupling with its aero Jacobian), one cycle: load cells,
+    motor torque and tip twist with aero.kernel = 'compiled' within 1e-8 of their peak of the
+    numpy path's (the same Newton iterates; measured 2e-11)."""
+    from exuflap.simulate import simulate_columns
+
+    cols = {k: simulate_columns(RunConfig().with_overrides({"aero.kernel": k, "aero.induced": induced,
+                                                             "solver.cycles": 1.0}))
+            for k in ("numpy", "compiled")}
+    for key in ("loadcell_vertical_N", "loadcell_horizontal_N", "motor_torque_Nm", "tip_twist_deg"):
+        a, b = np.asarray(cols["compiled"][key]), np.asarray(cols["numpy"][key])
+        assert np.abs(a - b).max() <= 1e-8 * np.abs(b).max(), key
