@@ -54,7 +54,7 @@ def _ffrf_rig(kernel):
 def test_ffrf_strip_rows_and_loads_equal_the_numpy_path():
     """One moving, deformed state (random coordinates and rates) in two rigs: the compiled strip
     rows (and their row map B) and the frame force, torque and modal forces of the same strip
-    loads equal the numpy path's to round-off."""
+    loads, with load derivatives in Newton's matrix, equal the numpy path's to round-off."""
     rigs = {k: _ffrf_rig(k) for k in ("numpy", "compiled")}
     n_ode2 = len(rigs["numpy"][0].systemData.GetODE2Coordinates())
     rng = np.random.default_rng(11)
@@ -67,6 +67,9 @@ def test_ffrf_strip_rows_and_loads_equal_the_numpy_path():
         sd.SetODE2Coordinates_tt(state[2])
         w = rig.wings[0]
         assert (w._wing_kernels is not None) == (k == "compiled")
+        if k == "numpy":       # load derivatives in Newton's matrix: their terms enter the forces too
+            M, D = (np.random.default_rng(s).normal(size=(w.n_modes, w.n_modes)) for s in (1, 2))
+        w.set_aero_matrices(M, D)
         rows = w.strip_rows(mbs)
         B = w._last_B.copy()
         f = np.random.default_rng(5).normal(size=(2, w.n, 3))

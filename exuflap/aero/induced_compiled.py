@@ -64,5 +64,6 @@ def _build():
     from . import section_kernels
 
     return SimpleNamespace(sections=section_kernels.sections, influence=k.influence, factor_real=k.factor_real,
-                           factor_complex=k.factor_complex, substitute_real=k.substitute_real, substitute_complex=k.substitute_complex,
-                           close=k.close, harmonic=k.harmonic, linear=k.linear)
+                           factor_complex=k.factor_complex, substitute_real=k.substitute_real,
+                           substitute_complex=k.substitute_complex, close=k.close, harmonic=k.harmonic,
+                           linear=k.linear)

@@ -16,6 +16,13 @@ from .ffrf_frame import N_FRAME_MODES, coordinate_map, frame_forces, frame_row_c
 from .modes import mode_list, plate_tip_measures
 from .section import spar_tube
 
+def system_coordinates(mbs):
+    """The system's ODE2 coordinates and their rates at the current iterate, (q, q_t, q_tt)."""
+    sd = mbs.systemData
+    return (np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t()),
+            np.asarray(sd.GetODE2Coordinates_tt()))
+
+
 # Memory of the plate model's dense linear algebra (condensation, Craig-Bampton eigen-solve):
 # about 11 dense (3N x 3N) float arrays at the peak, N = mesh nodes, plus the FE modules and
 # per-node data. Measured peak RSS of a run (mesh span x chord: nodes -> measured / estimated):
@@ -171,7 +178,10 @@ class FFRFWing(WingModel):
     @classmethod
     def section_states(cls, wings, mbs) -> SectionState:
         """All strips of several ffrf wings in one vectorized pass (``batched_sections``)."""
-        return sections_from_rows([w.strip_rows(mbs) for w in wings], [w.side for w in wings],
+        if wings[0]._kernels is None:
+            return sections_from_rows([w.strip_rows(mbs) for w in wings], [w.side for w in wings])
+        coordinates = system_coordinates(mbs)       # read once for all wings
+        return sections_from_rows([w.strip_rows(mbs, coordinates) for w in wings], [w.side for w in wings],
                                   compiled=wings[0]._kernels)
 
     # -- construction ---------------------------------------------------------------------
@@ -266,7 +276,7 @@ class FFRFWing(WingModel):
         # aero.kernel = "compiled": the residual path's arithmetic (strip rows, section states, loads)
         # as compiled loops (ffrf_kernels); None: numpy
         self._kernels = compiled_kernels(cfg)
-        self._wing_kernels = None
+        self._wing_kernels = self._ode2_at = None
         if self._kernels is not None:
             from . import ffrf_kernels
 
@@ -331,7 +341,7 @@ class FFRFWing(WingModel):
             A = a0 + (row_cross(al, x) + row_cross(om, wx) + 2.0 * row_cross(om, ut) + utt) @ R.T
         return P, V, A
 
-    def strip_rows(self, mbs):
+    def strip_rows(self, mbs, coordinates=None):
         """[P, V, A] (3n, 9) of the strip rows of W (LE points, TE points, span tangents), global.
 
         Same values as ``W @ [P, V, A]`` of the edge nodes (``_edge_kin``), by linearity: local
@@ -341,7 +351,13 @@ class FFRFWing(WingModel):
         written as one (3n, 9) @ (9, 9) product; p0, v0, a0 enter the point rows only
         (tangent rows have weights summing to 0). The read is kept for
         ``apply_strip_loads(..., same_iterate=True)``, ``mode_row_changes`` and ``modal_forces``.
+
+        ``coordinates``: the system's (q, q_t, q_tt) of this iterate (:func:`system_coordinates`),
+        read once for several wings; used by the compiled path (``aero.kernel = "compiled"``),
+        which takes the frame's state from them instead of from eleven node outputs.
         """
+        if self._wing_kernels is not None:
+            return self._strip_rows_compiled(mbs, coordinates)
         import exudyn as exu
 
         ot = exu.OutputVariableType
@@ -354,8 +370,6 @@ class FFRFWing(WingModel):
         # frame-local angular velocity; the angular acceleration is read global (EP nodes offer
         # no local one) and turned with R^T, as _frame does
         om_l = np.asarray(g(nr, ot.AngularVelocityLocal))
-        if self._wing_kernels is not None:
-            return self._strip_rows_compiled(mbs, p0, v0, a0, R, om_l, g(nr, ot.AngularAcceleration))
         Sw = skew(om_l)
         Sa = skew(R.T @ g(nr, ot.AngularAcceleration))
         Q = np.array([g(nm, ot.Coordinates), g(nm, ot.Coordinates_t), g(nm, ot.Coordinates_tt)]).T
@@ -379,21 +393,23 @@ class FFRFWing(WingModel):
             self._frame_rates = self._read_frame_rates(mbs)
         return out
 
-    def _strip_rows_compiled(self, mbs, p0, v0, a0, R, om_l, al_g):
-        # strip_rows' arithmetic in one compiled loop (ffrf_kernels.strip_rows); the same reads kept
-        import exudyn as exu
-
-        ot = exu.OutputVariableType
-        g, nm = mbs.GetNodeOutput, self.node_modal
-        Q = np.array([g(nm, ot.Coordinates), g(nm, ot.Coordinates_t), g(nm, ot.Coordinates_tt)]).T
-        self._read = (R, Q)
+    def _strip_rows_compiled(self, mbs, coordinates):
+        # strip_rows' arithmetic in one compiled loop (ffrf_kernels.rows_from_coordinates), the
+        # frame's state from the system's coordinates as Exudyn's node outputs compute it
+        if self._ode2_at is None:           # the coordinates' places are known once assembled
+            self._ode2_at = (mbs.GetNodeODE2Index(self.node_rigid), mbs.GetNodeODE2Index(self.node_modal),
+                             np.asarray(mbs.GetNode(self.node_rigid)["referenceCoordinates"], float))
+        i_f, i_m, ref = self._ode2_at
+        q, qt, qtt = coordinates if coordinates is not None else system_coordinates(mbs)
+        frame, R, Q = np.empty((5, 3)), np.empty((3, 3)), np.empty((self._Psi_s.shape[1], 3))
         out, B = np.empty((len(self._x_s), 9)), np.empty((9, 9))
-        self._wing_kernels.strip_rows(np.asarray(p0), np.asarray(v0), np.asarray(a0), R, om_l, np.asarray(al_g),
-                                      Q, self._Psi_s, self._x_s, self._w_sum, out, B)
+        self._wing_kernels.rows_from_coordinates(q, qt, qtt, i_f, i_m, ref, self._Psi_s, self._x_s, self._w_sum,
+                                                 frame, R, Q, out, B)
+        self._read = (R, Q)
         self._last_R, self._last_B = R, B
-        self._frame_state = (np.asarray(p0), R, om_l, out)
+        self._frame_state = (frame[0], R, frame[3], out)
         if self._M_aero is not None:
-            self._frame_rates = self._read_frame_rates(mbs)
+            self._frame_rates = (qt[i_f:i_f + 7], qtt[i_f:i_f + 7])
         return out
 
     def section_state(self, mbs) -> SectionState:
@@ -413,15 +429,20 @@ class FFRFWing(WingModel):
         """``same_iterate=True``: the state was read by section_state / section_states for this
         same iterate (the coupling's residual): reuse that read instead of reading again."""
         f_le, f_te = self._check_loads(f_le, f_te)
-        R, Qr = self._read if (same_iterate and self._read is not None) else self._read_R_Q(mbs)
-        q = Qr[:, 0]
+        same = same_iterate and self._read is not None
+        R, Qr = self._read if same else self._read_R_Q(mbs)
+        # The aerodynamic load derivatives sit in the object's mass and damping matrices
+        # (set_aero_matrices) only for Newton's iteration matrix: the same terms at the current
+        # iterate go into the force vector, so the residual is unchanged.
+        rates = None if self._M_aero is None else (self._frame_rates if same else self._read_frame_rates(mbs))
         if self._wing_kernels is not None:
             force, torque, Q = np.empty(3), np.empty(3), np.empty(self._nf + Qr.shape[0])
-            self._wing_kernels.strip_loads(f_le, f_te, R, np.ascontiguousarray(q), self._x_pts, self._Psi_pts,
-                                           self._nf, force, torque, Q)
+            qt_f, qtt_f = (None, None) if rates is None else (np.asarray(rates[0]), np.asarray(rates[1]))
+            self._wing_kernels.strip_loads(f_le, f_te, R, Qr, self._x_pts, self._Psi_pts, self._nf, self._M_aero,
+                                           self._D_aero, qt_f, qtt_f, force, torque, Q)
         else:
             # strip points in the frame (current deformation), the forces in frame axes
-            x = self._x_pts + (self._Psi_pts @ q).reshape(-1, 3)
+            x = self._x_pts + (self._Psi_pts @ Qr[:, 0]).reshape(-1, 3)
             f = np.concatenate([f_le, f_te])
             f_loc = f @ R                                   # R^T f_i, row-wise
             C = x.T @ f_loc                                 # sum_i x_i f_i^T: its skew part is sum x_i x f_i
@@ -429,15 +450,11 @@ class FFRFWing(WingModel):
             force, torque = f.sum(0), R @ m_loc
             Q = np.zeros(self._nf + Qr.shape[0])
             Q[self._nf:] = f_loc.ravel() @ self._Psi_pts
+            if rates is not None:
+                qt_f, qtt_f = rates
+                Q += self._M_aero @ np.concatenate([qtt_f, Qr[:, 2]]) + self._D_aero @ np.concatenate([qt_f, Qr[:, 1]])
         mbs.SetLoadParameter(self.load_frame_force, "loadVector", force)
         mbs.SetLoadParameter(self.load_frame_torque, "loadVector", torque)
-        if self._M_aero is not None:
-            # The aerodynamic load derivatives sit in the object's mass and damping matrices
-            # (set_aero_matrices) only for Newton's iteration matrix: the same terms at the
-            # current iterate go into the force vector, so the residual is unchanged.
-            qt_f, qtt_f = (self._frame_rates if (same_iterate and self._read is not None)
-                           else self._read_frame_rates(mbs))
-            Q += self._M_aero @ np.concatenate([qtt_f, Qr[:, 2]]) + self._D_aero @ np.concatenate([qt_f, Qr[:, 1]])
         mbs.SetObjectParameter(self.modal_force_object, "forceVector", Q)
 
     def _read_frame_rates(self, mbs):

@@ -63,13 +63,14 @@ def strip_rows(p0, v0, a0, R, om_l, al_g, Q, Psi_s, x_s, w_sum, out, B):
 
 
 @njit
-def strip_loads(f_le, f_te, R, q, x_pts, Psi_pts, nf, force, torque, Qg):
+def strip_loads(f_le, f_te, R, Qr, x_pts, Psi_pts, nf, M, D, qt_f, qtt_f, force, torque, Qg):
     """The strip point forces f_le, f_te (n, 3, global) at the strip points x_i = x_pts,i +
-    Psi_pts,i q of the frame: their resultant (force), its moment about the frame's origin,
-    global (torque = R sum x_i x R^T f_i), and Qg[nf:] = sum Psi_pts,i^T R^T f_i (modal forces;
-    Qg[:nf] = 0)."""
+    Psi_pts,i q of the frame (q = Qr[:, 0]): their resultant (force), its moment about the
+    frame's origin, global (torque = R sum x_i x R^T f_i), and the object's force vector Qg
+    (nf frame coordinates, then the modal forces sum Psi_pts,i^T R^T f_i); with the aero
+    matrices M, D (or None) Qg gains M [qtt_f, q_tt] + D [qt_f, q_t] (ffrf.apply_strip_loads)."""
     n = f_le.shape[0]
-    nm = q.shape[0]
+    nm = Qr.shape[0]
     for k in range(Qg.shape[0]):
         Qg[k] = 0.0
     force[:] = 0.0
@@ -85,7 +86,7 @@ def strip_loads(f_le, f_te, R, q, x_pts, Psi_pts, nf, force, torque, Qg):
             row = 3 * i + c
             s = x_pts[i, c]
             for m in range(nm):
-                s += Psi_pts[row, m] * q[m]
+                s += Psi_pts[row, m] * Qr[m, 0]
             x[c] = s
             for m in range(nm):
                 Qg[nf + m] += Psi_pts[row, m] * fl[c]
@@ -94,3 +95,61 @@ def strip_loads(f_le, f_te, R, q, x_pts, Psi_pts, nf, force, torque, Qg):
         ml[2] += x[0] * fl[1] - x[1] * fl[0]
     for c in range(3):
         torque[c] = R[c, 0] * ml[0] + R[c, 1] * ml[1] + R[c, 2] * ml[2]
+    if M is not None:
+        for k in range(nf + nm):
+            s = 0.0
+            for j in range(nf):
+                s += M[k, j] * qtt_f[j] + D[k, j] * qt_f[j]
+            for m in range(nm):
+                s += M[k, nf + m] * Qr[m, 2] + D[k, nf + m] * Qr[m, 1]
+            Qg[k] += s
+
+
+@njit
+def frame_state(q, qt, qtt, i_frame, i_modal, ref, frame, R, Q):
+    """The floating frame's state from the system's coordinate vectors q, qt, qtt (ODE2, current
+    iterate): frame node with Euler parameters (its coordinates from i_frame: displacement 3,
+    parameters 4; reference ``ref`` (7,) added), modal coordinates from i_modal (Q.shape[0]).
+    Fills frame (5, 3) = origin p0, velocity v0, acceleration a0, frame-local angular velocity,
+    global angular acceleration; R (3, 3); Q (nm, 3) = [q, q_t, q_tt].
+
+    What Exudyn's node outputs give (GetNodeOutput), in its arithmetic (CNodeRigidBodyEP,
+    RigidBodyMath: EP2RotationMatrix, EP2Glocal, EP2G; alpha = G ep_tt, as G_t ep_t = 0 for
+    Euler parameters): one read of the system's coordinates instead of eleven node outputs."""
+    for c in range(3):
+        frame[0, c] = ref[c] + q[i_frame + c]
+        frame[1, c] = qt[i_frame + c]
+        frame[2, c] = qtt[i_frame + c]
+    e0 = ref[3] + q[i_frame + 3]
+    e1 = ref[4] + q[i_frame + 4]
+    e2 = ref[5] + q[i_frame + 5]
+    e3 = ref[6] + q[i_frame + 6]
+    R[0, 0] = -2.0 * e3 * e3 - 2.0 * e2 * e2 + 1.0
+    R[0, 1] = -2.0 * e3 * e0 + 2.0 * e2 * e1
+    R[0, 2] = 2.0 * e3 * e1 + 2.0 * e2 * e0
+    R[1, 0] = 2.0 * e3 * e0 + 2.0 * e2 * e1
+    R[1, 1] = -2.0 * e3 * e3 - 2.0 * e1 * e1 + 1.0
+    R[1, 2] = 2.0 * e3 * e2 - 2.0 * e1 * e0
+    R[2, 0] = -2.0 * e2 * e0 + 2.0 * e3 * e1
+    R[2, 1] = 2.0 * e3 * e2 + 2.0 * e1 * e0
+    R[2, 2] = -2.0 * e2 * e2 - 2.0 * e1 * e1 + 1.0
+    d0, d1, d2, d3 = qt[i_frame + 3], qt[i_frame + 4], qt[i_frame + 5], qt[i_frame + 6]
+    frame[3, 0] = -2.0 * e1 * d0 + 2.0 * e0 * d1 + 2.0 * e3 * d2 - 2.0 * e2 * d3
+    frame[3, 1] = -2.0 * e2 * d0 - 2.0 * e3 * d1 + 2.0 * e0 * d2 + 2.0 * e1 * d3
+    frame[3, 2] = -2.0 * e3 * d0 + 2.0 * e2 * d1 - 2.0 * e1 * d2 + 2.0 * e0 * d3
+    a0, a1, a2, a3 = qtt[i_frame + 3], qtt[i_frame + 4], qtt[i_frame + 5], qtt[i_frame + 6]
+    frame[4, 0] = -2.0 * e1 * a0 + 2.0 * e0 * a1 - 2.0 * e3 * a2 + 2.0 * e2 * a3
+    frame[4, 1] = -2.0 * e2 * a0 + 2.0 * e3 * a1 + 2.0 * e0 * a2 - 2.0 * e1 * a3
+    frame[4, 2] = -2.0 * e3 * a0 - 2.0 * e2 * a1 + 2.0 * e1 * a2 + 2.0 * e0 * a3
+    for m in range(Q.shape[0]):
+        Q[m, 0] = q[i_modal + m]
+        Q[m, 1] = qt[i_modal + m]
+        Q[m, 2] = qtt[i_modal + m]
+
+
+@njit
+def rows_from_coordinates(q, qt, qtt, i_frame, i_modal, ref, Psi_s, x_s, w_sum, frame, R, Q, out, B):
+    """frame_state, then strip_rows of that state: the ffrf wing's strip rows from the system's
+    coordinate vectors in one call."""
+    frame_state(q, qt, qtt, i_frame, i_modal, ref, frame, R, Q)
+    strip_rows(frame[0], frame[1], frame[2], R, frame[3], frame[4], Q, Psi_s, x_s, w_sum, out, B)
