@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .aero import kinematics, strips
+from .aero import induced_compiled, kinematics, strips
 from .aero.finite_wing import StripGeometry
 from .aero.lag import FilterState
 from .aero.sections import sections_from_rows
@@ -73,6 +73,8 @@ class StripCoupling:
         self._sw_hist = []   # switch angles of the last three accepted steps, oldest first
         self._groups = None  # (mode reach, mode groups) of the grouped load derivatives
         self.predict_regimes = bool(predict_regimes)
+        # aero.kernel = "compiled": the load derivatives' section states in the compiled loop too
+        self._kernels = induced_compiled.kernels() if self.options.kernel == "compiled" else None
 
     # -- set-up ---------------------------------------------------------------------------
     def strip_stations(self):
@@ -278,7 +280,7 @@ class StripCoupling:
         ng = len(groups)
         ncp = 1 + 2 * ng
         sides = [w.side for w in wings] * ncp
-        st = sections_from_rows(rows, sides)
+        st = sections_from_rows(rows, sides, compiled=self._kernels)
         kin = kinematics.section_kinematics(self.air_velocity, st.v_le, st.a_le, st.e_c, st.e_n,
                                             st.theta_dot, st.theta_ddot, validate=False)
         hold = tuple(None if h is None else np.tile(h, ncp) for h in loads0.switch)
