@@ -107,6 +107,8 @@ def variants(RunConfig, root="."):
         # the earlier default numerics (1 ms step, Newton tolerance 1e-6), for before/after
         "step-1ms-tol1e-6": _replace(d, solver={"step_s": 1e-3, "relative_tolerance": 1e-6}),
         "spar-film": spar,
+        # the same with the compiled section states and node forces (aero.kernel, exuflap[fast])
+        **({"spar-film-compiled": _replace(spar, aero={"kernel": "compiled"})} if _has_compiled_kernel(d) else {}),
         # the same rig and wing with the air off (aero.model 'none': no strip loads, no Python
         # in the residual): the floor that Exudyn's own work and the recorder set per cycle
         "spar-film-no-air": _replace(spar, aero={"model": "none"}),

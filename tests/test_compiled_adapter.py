@@ -96,3 +96,55 @@ def test_default_rig_case_equals_the_numpy_path(induced):
     for key in ("loadcell_vertical_N", "loadcell_horizontal_N", "motor_torque_Nm", "tip_twist_deg"):
         a, b = np.asarray(cols["compiled"][key]), np.asarray(cols["numpy"][key])
         assert np.abs(a - b).max() <= 1e-8 * np.abs(b).max(), key
+
+
+SPAR = {"structure.model": "spar", "wing.file": "wings/rect-ar558-spar-film.toml"}
+
+
+def test_spar_section_states_and_node_forces_equal_the_numpy_path():
+    """The spar wing's batched section states (Rodrigues node rotations, hat interpolation,
+    section frames and rates) and its node forces of the same strip loads, one moving, twisted
+    state in two rigs: compiled = numpy to round-off."""
+    import exudyn as exu
+
+    from exuflap.case import resolve
+    from exuflap.rig.solver import strip_stations
+    from exuflap.rig.stand import build_rig
+    from exuflap.rig.wings import section_states
+
+    out = {}
+    for k in ("numpy", "compiled"):
+        cfg = resolve(RunConfig().with_overrides({**SPAR, "aero.kernel": k}))
+        mbs = exu.SystemContainer().AddSystem()
+        rig = build_rig(mbs, cfg, strip_stations(cfg))
+        mbs.Assemble()
+        sd = mbs.systemData
+        rng = np.random.default_rng(17)
+        nq = len(sd.GetODE2Coordinates())
+        sd.SetODE2Coordinates(rng.normal(scale=0.3, size=nq))       # rotations of ~0.5 rad
+        sd.SetODE2Coordinates_t(rng.normal(scale=3.0, size=nq))
+        sd.SetODE2Coordinates_tt(rng.normal(scale=300.0, size=nq))
+        assert (rig.wings[0]._wing_kernels is not None) == (k == "compiled")
+        st = section_states(rig.wings, mbs)
+        w = rig.wings[1]
+        f = np.random.default_rng(5).normal(size=(2, w.n, 3))
+        w.apply_strip_loads(mbs, f[0], f[1], same_iterate=True)
+        out[k] = [getattr(st, name) for name in FIELDS] + list(w._iterate) + [
+            np.asarray(mbs.GetObjectParameter(w.load_object, "forceVector"))]
+    for a, b in zip(out["compiled"], out["numpy"]):
+        assert a.shape == b.shape
+        assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
+
+
+@pytest.mark.slow
+def test_spar_rig_case_equals_the_numpy_path():
+    """The spar-and-film wing, half a cycle past the ramp: load cells and tip twist with the
+    compiled section states and node forces within 1e-8 of their peak of the numpy path's."""
+    from exuflap.case import resolve
+    from exuflap.simulate import simulate_columns
+
+    cols = {k: simulate_columns(resolve(RunConfig().with_overrides({**SPAR, "aero.kernel": k, "solver.cycles": 1.0})))
+            for k in ("numpy", "compiled")}
+    for key in ("loadcell_vertical_N", "loadcell_horizontal_N", "tip_twist_deg"):
+        a, b = np.asarray(cols["compiled"][key]), np.asarray(cols["numpy"][key])
+        assert np.abs(a - b).max() <= 1e-8 * np.abs(b).max(), key

@@ -180,6 +180,13 @@ def compiled_kernels(cfg):
     return induced_compiled.kernels()
 
 
+def system_coordinates(mbs):
+    """The system's ODE2 coordinates and their rates at the current iterate, (q, q_t, q_tt)."""
+    sd = mbs.systemData
+    return (np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t()),
+            np.asarray(sd.GetODE2Coordinates_tt()))
+
+
 def skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 

@@ -1,7 +1,6 @@
 """``structure.model = "ffrf"``: ObjectFFRFreducedOrder from the wing's own plate FE model."""
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -9,99 +8,19 @@ import numpy as np
 from ...aero.sections import SectionState, row_cross, sections_from_rows
 from ...errors import UserError
 from ..exudyn_module import argument_checks
-from ...threads import one_blas_thread
 from .base import (BATCHED_SECTIONS, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel, compiled_kernels,
-                   hat_weights, skew, sparse_container, stiffness_damping_beta)
+                   hat_weights, skew, sparse_container, stiffness_damping_beta, system_coordinates)
 from .ffrf_frame import N_FRAME_MODES, coordinate_map, frame_forces, frame_row_changes
+from .ffrf_plate import (BYTES_PER_NODE, DENSE_ARRAYS, FE_MODULES_BYTES, build_plate_model, craig_bampton,
+                         fem_interface, plate_model_cached)
 from .modes import mode_list, plate_tip_measures
-from .section import spar_tube
 
-def system_coordinates(mbs):
-    """The system's ODE2 coordinates and their rates at the current iterate, (q, q_t, q_tt)."""
-    sd = mbs.systemData
-    return (np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t()),
-            np.asarray(sd.GetODE2Coordinates_tt()))
-
-
-# Memory of the plate model's dense linear algebra (condensation, Craig-Bampton eigen-solve):
-# about 11 dense (3N x 3N) float arrays at the peak, N = mesh nodes, plus the FE modules and
-# per-node data. Measured peak RSS of a run (mesh span x chord: nodes -> measured / estimated):
-# 12 x 4: 65 -> 85 / 99 MB; 24 x 8: 225 -> 117 / 141 MB; 40 x 10: 451 -> 238 / 268 MB;
-# 60 x 15: 976 -> 738 / 877 MB: an upper estimate, 13-20 % above the measurement.
-_DENSE_ARRAYS = 11
-_FE_MODULES_BYTES = 30 * 2 ** 20
-_BYTES_PER_NODE = 30_000
 MAX_ELEMENT_ASPECT = 100.0
-
-
-def build_plate_model(cfg, *, n_span=None, n_chord=None):
-    """Plate FE model of the right wing (root-frame coordinates): mesh, full (K, M), condensed model.
-
-    On one BLAS thread whatever the caller: the model is cached and shared by later runs, so
-    its round-off must not depend on who built it first (exuflap.threads)."""
-    with one_blas_thread():
-        return _build_plate_model(cfg, n_span, n_chord)
-
-
-def _build_plate_model(cfg, n_span, n_chord):
-    from .. import plate_fe
-
-    w, st = cfg.wing, cfg.structure
-    p = w.structure.plate
-    mesh = plate_fe.PlateMesh(w.chord_m, w.half_span_m, n_chord or st.chord_elements, n_span or st.span_elements)
-    spar = None
-    s = w.structure.spar
-    tube = spar_tube(s)
-    if tube is not None:
-        a_s, i_s = tube.area, tube.second_moment
-        spar = {"ei": s.youngs_modulus_pa * i_s, "gj": s.shear_modulus_pa * 2 * i_s, "ea": s.youngs_modulus_pa * a_s,
-                "mass_per_length": s.density_kg_m3 * a_s}
-    K, M = plate_fe.assemble(mesh, e=p.youngs_modulus_pa, nu=p.poisson_ratio, t=p.thickness_m,
-                             rho=p.density_kg_m3, spar=spar, g=p.shear_modulus_pa)
-    try:
-        condensed = plate_fe.condense(mesh, K, M, clamp_root=True)
-    except np.linalg.LinAlgError as exc:
-        # an input the plate model cannot take (ill-conditioned far beyond check_config's limits)
-        raise UserError(f"the plate model of this wing cannot be factorized ({exc}): check wing.half_span_m, "
-                        "wing.chord_m and the wing.structure.plate values", key="wing.structure.plate") from None
-    return {"mesh": mesh, "K": K, "M": M, "condensed": condensed}
-
-
-@functools.lru_cache(maxsize=4)
-def _plate_model_cached(wing, structure):
-    """build_plate_model for the (hashable, frozen) wing and structure sections: both wings of
-    a rig, and the cases of a sweep that vary only the motion or flow, share one plate model
-    (the condensation is most of a run's start-up). Callers must not modify the arrays."""
-    from ...config import RunConfig
-
-    return build_plate_model(RunConfig(wing=wing, structure=structure))
 
 
 def _sp_diag(v):
     import scipy.sparse as sps
     return sps.diags(v)
-
-
-def _fem_interface(positions, M, K, root_nodes, elements=None):
-    """exudyn FEMinterface of a condensed plate with its Craig-Bampton modes still to compute."""
-    from exudyn.FEM import FEMinterface
-
-    fem = FEMinterface()
-    fem.nodes = {"Position": positions}
-    fem.massMatrix = M
-    fem.stiffnessMatrix = K
-    if elements is not None:
-        fem.elements = [{"Name": "plate", "Quad4": elements}]
-        fem.surface = [{"Name": "plate", "Trigs": np.vstack([elements[:, [0, 1, 2]], elements[:, [0, 2, 3]]])}]
-    return fem
-
-
-def _craig_bampton(fem, root_nodes, n_modes):
-    from exudyn.FEM import HCBstaticModeSelection
-
-    with one_blas_thread():
-        fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[root_nodes], nEigenModes=n_modes,
-                                          useSparseSolver=False, computationMode=HCBstaticModeSelection.RBE2)
 
 
 class FFRFWing(WingModel):
@@ -133,9 +52,9 @@ class FFRFWing(WingModel):
 
     @classmethod
     def memory_estimate_bytes(cls, cfg) -> int:
-        """The plate model's dense linear algebra dominates: see the measured table above."""
+        """The plate model's dense linear algebra dominates (measured: ffrf_plate)."""
         n = cls._mesh_nodes(cfg)
-        return int(PROCESS_BYTES + _FE_MODULES_BYTES + _DENSE_ARRAYS * (3 * n) ** 2 * 8 + _BYTES_PER_NODE * n)
+        return int(PROCESS_BYTES + FE_MODULES_BYTES + DENSE_ARRAYS * (3 * n) ** 2 * 8 + BYTES_PER_NODE * n)
 
     @classmethod
     def check_config(cls, cfg) -> None:
@@ -169,8 +88,8 @@ class FFRFWing(WingModel):
         labels from the tip LE and TE nodes' motion."""
         fe = build_plate_model(cfg)
         mesh, cp = fe["mesh"], fe["condensed"]
-        fem = _fem_interface(mesh.nodes, cp.M, cp.K, mesh.root_nodes)
-        _craig_bampton(fem, mesh.root_nodes, n)
+        fem = fem_interface(mesh.nodes, cp.M, cp.K, mesh.root_nodes)
+        craig_bampton(fem, mesh.root_nodes, n)
         hz = np.asarray(fem.GetEigenFrequenciesHz())[:n]
         Psi = fem.modeBasis["matrix"]
         return mode_list(hz, plate_tip_measures(Psi, mesh.le_nodes[-1], mesh.te_nodes[-1], n))
@@ -189,13 +108,13 @@ class FFRFWing(WingModel):
         super().__init__(mbs, cfg, side, mount, strip_y, gravity=gravity)
         import exudyn.itemInterface as ii
 
-        fe = _plate_model_cached(cfg.wing, cfg.structure)
+        fe = plate_model_cached(cfg.wing, cfg.structure)
         mesh, cp = fe["mesh"], fe["condensed"]
         P = np.tile([1.0, float(self.side), 1.0], mesh.n_nodes)
         Kmir = _sp_diag(P) @ cp.K @ _sp_diag(P)
         pos = mesh.nodes * np.array([1.0, self.side, 1.0])
-        fem = _fem_interface(pos, cp.M, Kmir.tocsr(), mesh.root_nodes, mesh.elements)
-        _craig_bampton(fem, mesh.root_nodes, cfg.structure.modes)
+        fem = fem_interface(pos, cp.M, Kmir.tocsr(), mesh.root_nodes, mesh.elements)
+        craig_bampton(fem, mesh.root_nodes, cfg.structure.modes)
         self.fem = fem
         self.freqs_hz = np.asarray(fem.GetEigenFrequenciesHz())
         self.beta = stiffness_damping_beta(cfg, self.freqs_hz[0])

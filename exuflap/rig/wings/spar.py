@@ -47,7 +47,8 @@ import numpy as np
 from ...aero.sections import SectionState, row_cross
 from ...errors import UserError
 from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
-                   chord_twist_deg, hat_matrix, sparse_container, strip_widths)
+                   chord_twist_deg, compiled_kernels, hat_matrix, sparse_container, strip_widths,
+                   system_coordinates)
 from .le_beam import (add_le_beam, corotating_dampers, elastic_energy, line_kinetic_energy, lumped_masses,
                       node_axes_in_root, root_clamp)
 from .modes import clamped_ode2_modes, mode_list
@@ -218,6 +219,12 @@ class SparWing(WingModel):
         self._idx = None
         self._read_last = self._tip_last = self._edge_rows = None
         self._pack = None               # section_states' stacked indices of the wings (on the first wing)
+        # aero.kernel = "compiled": section states and node forces as compiled loops (spar_kernels)
+        self._wing_kernels = None
+        if compiled_kernels(cfg) is not None:
+            from . import spar_kernels
+
+            self._wing_kernels = spar_kernels
         self._tip_chord = float(chord_at(cfg, L))
         if newton_added_mass is None:
             newton_added_mass = cfg.aero.model != "none"
@@ -314,6 +321,8 @@ class SparWing(WingModel):
             wings[0]._pack = pack = (key, idx, ref, W, side, chord, cuts, rows)
         _, idx, ref, W, side, chord, cuts, rows = pack
         sd = mbs.systemData
+        if wings[0]._wing_kernels is not None:
+            return cls._section_states_compiled(wings, mbs, pack)
         q = np.asarray(sd.GetODE2Coordinates())[idx]
         qt = np.asarray(sd.GetODE2Coordinates_t())[idx]
         qtt = np.asarray(sd.GetODE2Coordinates_tt())[idx]
@@ -326,8 +335,27 @@ class SparWing(WingModel):
             w._iterate = (R[a:b], qt[a:b], qtt[a:b], e_c[r0:r1], e_n[r0:r1], e_p[r0:r1], om[r0:r1])
         return st
 
+    @staticmethod
+    def _section_states_compiled(wings, mbs, pack):
+        # section_states' arithmetic in one compiled loop (spar_kernels.sections)
+        _, idx, ref, W, side, chord, cuts, rows = pack
+        q, qt, qtt = system_coordinates(mbs)
+        m = W.shape[0]
+        vec, rate, R, frame = np.empty((8, m, 3)), np.empty((2, m)), np.empty((len(idx), 3, 3)), np.empty((4, m, 3))
+        wings[0]._wing_kernels.sections(q, qt, qtt, idx, ref, W, side[:, 0], chord, vec, rate, R, frame)
+        qt_n, qtt_n = qt[idx], qtt[idx]
+        for k, w in enumerate(wings):
+            a, b, r0, r1 = cuts[k], cuts[k + 1], rows[k], rows[k + 1]
+            w._iterate = (R[a:b], qt_n[a:b], qtt_n[a:b]) + tuple(f[r0:r1] for f in frame)
+        return SectionState(p_le=vec[0], v_le=vec[1], a_le=vec[2], e_c=vec[3], e_n=vec[4], theta_dot=rate[0],
+                            theta_ddot=rate[1], p_te=vec[5], v_te=vec[6], a_te=vec[7])
+
     def _generalized_forces(self, f_le, f_te, R, e_c):
         """(6 (ne+1),) node forces (global) and moments (node axes) of the strip point forces."""
+        if self._wing_kernels is not None:
+            Q = np.empty(6 * (self.ne + 1))
+            self._wing_kernels.generalized_forces(f_le, f_te, R, e_c, self.strip_chord, self._Wb_T, Q)
+            return Q
         NF = self._Wb_T @ (f_le + f_te)
         NM = self._Wb_T @ row_cross(self.strip_chord[:, None] * e_c, f_te)
         return np.hstack([NF, np.matmul(NM[:, None, :], R)[:, 0, :]]).ravel()
