@@ -148,3 +148,67 @@ def test_spar_rig_case_equals_the_numpy_path():
     for key in ("loadcell_vertical_N", "loadcell_horizontal_N", "tip_twist_deg"):
         a, b = np.asarray(cols["compiled"][key]), np.asarray(cols["numpy"][key])
         assert np.abs(a - b).max() <= 1e-8 * np.abs(b).max(), key
+
+
+def _uniform_case(n=40, seed=2):
+    """Strips in every regime: angles from -60 to 60 deg, pitch rates and accelerations."""
+    from exuflap.aero.kinematics import StripKinematics
+
+    rng = np.random.default_rng(seed)
+    U = 6.0
+    a = np.radians(np.linspace(-60.0, 60.0, n))
+    kin = StripKinematics(U * np.cos(a) + rng.normal(0, 0.5, n), U * np.sin(a), rng.normal(0, 20.0, n),
+                          rng.normal(0, 5.0, n), rng.normal(0, 300.0, n))
+    return kin, np.full(n, 0.19) * (1 + 0.1 * rng.random(n)), np.full(n, 0.027), U
+
+
+@pytest.mark.parametrize("opts", [
+    {}, {"lag": "filter"}, {"downwash": "w0"}, {"cross_flow": "swapped"}, {"blend_rad": 0.05},
+    {"friction": "reynolds", "lag": "filter", "blend_rad": 0.02}, {"downwash": "w0", "induced": "lifting-line"},
+    {"lag": "filter", "induced": "lifting-line", "blend_rad": 0.03}])
+def test_mst_stall_strip_loads_equal_the_numpy_path(opts):
+    """MST-Stall's compiled loads (strip_kernels) = flow_terms + section_loads to 1e-12 of the
+    peak, every regime present: free and held regimes, the filter's steady start, its stepped
+    memory (dt > 0 and dt = 0) and a given state, the lifting line's state; the switch angles
+    and diagnostics too."""
+    from exuflap.aero.finite_wing import StripGeometry
+    from exuflap.aero.lag import FilterState
+    from exuflap.aero.params import AeroOptions, AeroParams
+    from exuflap.aero.strips import Flow, StripSet
+
+    kin, c, w, U = _uniform_case()
+    n = kin.n
+    geo = None
+    if opts.get("induced") == "lifting-line":
+        y = np.concatenate([np.linspace(0.01, 0.5, n // 2), -np.linspace(0.01, 0.5, n // 2)])
+        q = np.stack([0.05 + 0 * y, y, 0 * y], 1)
+        geo = StripGeometry(q, np.tile([1.0, 0, 0], (n, 1)), np.tile([0, 0, 1.0], (n, 1)),
+                            velocity=np.tile([0, 0, 1.0], (n, 1)))
+    wings = ((0, n // 2), (n // 2, n)) if geo is not None else None
+    sets = {k: StripSet(c, w, Flow(U, 1.225), 5.58, 4.0, 0.3, AeroParams(), AeroOptions(kernel=k, **opts), wings=wings)
+            for k in ("numpy", "compiled")}
+    assert sets["compiled"]._compiled is not None and sets["numpy"]._compiled is None
+    states = [None]
+    if opts.get("lag") == "filter" and geo is None:
+        states += [FilterState(np.full(n, 0.1), np.full(n, 0.05), 1e-3), (np.full(n, 0.1), np.full(n, 0.05), 0.0),
+                   np.linspace(-0.2, 0.2, n)]
+    elif opts.get("lag") == "filter":
+        states += [FilterState(np.full(n, 0.1), np.full(n, 0.05), 1e-3)]
+    for state in states:
+        free = {k: s.loads(kin, lag_state=state, geometry=geo) for k, s in sets.items()}
+        assert set(np.unique(free["numpy"].regime)) == {0, 1, 2}, "every regime"
+        hold = tuple(np.array(h) + 0.01 for h in free["numpy"].switch)       # regimes not the own
+        held = {k: s.loads(kin, lag_state=state, hold=hold, geometry=geo) for k, s in sets.items()}
+        # the lifting line's own compiled solve differs from LAPACK's by round-off (1e-12)
+        tol = 1e-12 if geo is None else 1e-10
+        for what in (free, held):
+            a, b = what["compiled"], what["numpy"]
+            assert np.array_equal(a.regime, b.regime)
+            pairs = [(getattr(a, k), getattr(b, k)) for k in ("normal_N", "chordwise_N", "moment_le_Nm", "alpha_tot",
+                                                               "alpha_eff", "gamma", "lag_input")]
+            assert (a.lag_y is None) == (b.lag_y is None)
+            if b.lag_y is not None:
+                pairs.append((a.lag_y, b.lag_y))
+            pairs += [(np.asarray(sa), np.asarray(sb)) for sa, sb in zip(a.switch, b.switch)]
+            for x, y in pairs:
+                assert np.abs(x - y).max() <= tol * np.abs(y).max()

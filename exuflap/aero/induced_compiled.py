@@ -61,9 +61,10 @@ def available() -> bool:
 
 def _build():
     from . import induced_kernels as k
-    from . import section_kernels
+    from . import section_kernels, strip_kernels
 
-    return SimpleNamespace(sections=section_kernels.sections, influence=k.influence, factor_real=k.factor_real,
+    return SimpleNamespace(sections=section_kernels.sections, mst_stall=strip_kernels.mst_stall,
+                           pack_strips=strip_kernels.pack, influence=k.influence, factor_real=k.factor_real,
                            factor_complex=k.factor_complex, substitute_real=k.substitute_real,
                            substitute_complex=k.substitute_complex, close=k.close, harmonic=k.harmonic,
                            linear=k.linear)

@@ -25,7 +25,7 @@ from typing import Optional
 
 import numpy as np
 
-from . import attached, induced, mst, mst_stall
+from . import attached, induced, induced_compiled, mst, mst_stall
 from .attached import as_strip_array, regime_window  # noqa: F401  (public: aero.identify uses regime_window)
 from .finite_wing import FiniteWingTerms, StripGeometry, UniformFiniteWing  # noqa: F401
 from .lifting_line import LiftingLineWing
@@ -108,7 +108,7 @@ class StripSet:
     """
 
     __slots__ = ("chord", "width", "flow", "aspect_ratio", "frequency_hz", "theta_bar", "params", "options",
-                 "n", "finite_wing", "lifting_line", "_copies", "_K", "_model", "_memo", "_tiled")
+                 "n", "finite_wing", "lifting_line", "_copies", "_K", "_model", "_compiled", "_memo", "_tiled")
 
     def __init__(self, chord, width, flow: Flow, aspect_ratio, frequency_hz, theta_bar,
                  params: AeroParams, options: AeroOptions, wings=None, mirror=False, *, _shared=None):
@@ -154,6 +154,13 @@ class StripSet:
                                                 flow.speed_m_s, aspect_ratio, frequency_hz, tb,
                                                 params.alpha0, options.lag, compiled=options.kernel == "compiled")
         self._model = MODELS[options.model]
+        # aero.kernel = "compiled": MST-Stall's flow terms and section loads in one compiled loop
+        # (strip_kernels; the numpy path is the reference): the kernels and the packed constants
+        self._compiled = None
+        kern = induced_compiled.kernels() if options.kernel == "compiled" and options.model == "mst-stall" else None
+        if kern is not None:
+            self._compiled = (kern,) + kern.pack_strips(self._K, c, np.broadcast_to(tb, (n,)),
+                                                        self.finite_wing.terms(), params, options)
         self._memo = {}         # the held regimes' circulation weights (_lifting_line_loads)
         self._tiled = {}
 
@@ -196,6 +203,12 @@ class StripSet:
             raise ValueError(f"StripSet.loads: kinematics of {kin.n} strips for a set of {n}")
         if self.lifting_line is not None:
             return self._lifting_line_loads(kin, lag_state, hold, geometry)
+        if self._compiled is not None:
+            out, regime = self._compiled_loads(kin, lag_state, hold, None)
+            return StripLoads(normal_N=out[0], chordwise_N=out[1], moment_le_Nm=out[2], regime=regime,
+                              alpha_tot=out[3], alpha_eff=out[4], gamma=out[5],
+                              lag_y=None if self.options.lag == "fixed-k" else out[8], switch=(out[6], out[7]),
+                              lag_input=out[3])
         finite = self.finite_wing.terms(geometry)
         t = attached.flow_terms(kin, self.chord, self.theta_bar, self._K, self.params, self.options,
                                 lag_state, n, finite)
@@ -265,14 +278,55 @@ class StripSet:
                 switch = _LazySwitch(lambda: own_switch(solve()))
             cross = cd_c, V_n, V_hat = attached.cross_flow(kin, c * kin.theta_dot, params, options)
             st = solve(weight, induced.shed_separated(cd_c, c, kin.V_x, V_n, V_hat))
+        if self._compiled is not None:
+            out, regime = self._compiled_loads(kin, None, used, st)
+            return StripLoads(normal_N=out[0], chordwise_N=out[1], moment_le_Nm=out[2], regime=regime,
+                              alpha_tot=out[3], alpha_eff=out[4], gamma=out[5], lag_y=st.lag_y,
+                              switch=switch, lag_input=st.lag_input)
         t = terms(st)
         normal, chordwise, moment, regime, _ = model.section_loads(t, K, c, params, options, used, n)
         return StripLoads(normal_N=normal, chordwise_N=chordwise, moment_le_Nm=moment, regime=regime,
                           alpha_tot=t.alpha_tot, alpha_eff=t.alpha_eff, gamma=t.gamma, lag_y=st.lag_y,
                           switch=switch, lag_input=st.lag_input)
 
+    def _compiled_loads(self, kin, lag_state, hold, induced_state):
+        """MST-Stall's loads by the compiled loop (strip_kernels.mst_stall): (out (9, n), regime)
+        with the rows of the kernel, the same arithmetic as flow_terms + section_loads."""
+        kern, S, P, w0_mode, swapped = self._compiled
+        n = self.n
+        lag_a = lag_b = _EMPTY
+        dt = 0.0
+        ind = _EMPTY_2D
+        if induced_state is not None:
+            st = induced_state
+            ind = np.array([st.alpha_eff, st.vortex_shift, st.dvx, st.alpha_ind,
+                            st.alpha_eff if st.lag_y is None else st.lag_y], dtype=float)
+            mode = 3
+        elif self.options.lag == "fixed-k":
+            mode = 0
+        elif lag_state is None:
+            mode = 4
+        elif isinstance(lag_state, (_FilterState, tuple)):
+            y_n, a_n, dt = ((lag_state.y, lag_state.alpha, lag_state.dt) if isinstance(lag_state, _FilterState)
+                            else lag_state)
+            lag_a, lag_b, dt, mode = as_strip_array("lag_state", y_n, n), as_strip_array("lag_state", a_n, n), float(dt), 2
+        else:
+            lag_a, mode = as_strip_array("lag_state", lag_state, n), 1
+        if hold is not None:
+            hx, hd, has_hold = as_strip_array("hold", hold[0], n), as_strip_array("hold", hold[1], n), True
+        else:
+            hx = hd = _EMPTY
+            has_hold = False
+        out = np.empty((9, n))
+        regime = np.empty(n, dtype=np.int8)
+        kern.mst_stall(kin.V_x, kin.v_n_le, kin.v_n_le_dot, kin.theta_dot, kin.theta_ddot, S, P, mode, lag_a, lag_b,
+                       dt, w0_mode, swapped, ind, hx, hd, has_hold, out, regime)
+        return out, regime
+
 
 _NO_FINITE = FiniteWingTerms(factor=1.0, w0=None)
+_EMPTY = np.zeros(0)
+_EMPTY_2D = np.zeros((5, 0))
 
 
 def _copy_columns(n, copies):
