@@ -23,7 +23,9 @@ are measured as the coupling meets them; its line also gives the share of calls 
 the influence.
 With numba installed (``exuflap[fast]``) every lifting-line row also times the compiled kernels
 (``aero.kernel = "compiled"``) in the same rounds: ``lifting_line_compiled_s_per_call``,
-``compiled_ratio`` and ``compiled_cpu_ratio`` (against the same uniform calls).
+``compiled_ratio`` and ``compiled_cpu_ratio`` (against the same uniform calls in numpy, the
+default), and the compiled uniform option (``uniform_compiled_s_per_call``;
+``compiled_ratio_to_compiled_uniform``: both options compiled).
 Run: python3 benchmarks/aero_kernel.py [--repeat R] [--model mst|mst-stall] [--root PATH]
 """
 from __future__ import annotations
@@ -114,6 +116,7 @@ def flapped_geometry(n_wing, beta=0.35, pitch=0.35, rate=3.0, tweak=0.0):
 
 
 COMPILED = "lifting-line-compiled"
+UNIFORM_COMPILED = "uniform-compiled"
 
 
 def _compiled_available():
@@ -133,7 +136,9 @@ def _compiled_fields(best, cpu):
         return {}
     return {"lifting_line_compiled_s_per_call": best[COMPILED],
             "compiled_ratio": round(best[COMPILED] / best["uniform"], 3),
-            "compiled_cpu_ratio": round(cpu[COMPILED] / cpu["uniform"], 3)}
+            "compiled_cpu_ratio": round(cpu[COMPILED] / cpu["uniform"], 3),
+            "uniform_compiled_s_per_call": best[UNIFORM_COMPILED],
+            "compiled_ratio_to_compiled_uniform": round(best[COMPILED] / best[UNIFORM_COMPILED], 3)}
 
 
 def bench_induced(model, lag, repeat, n_wing=20):
@@ -155,7 +160,10 @@ def bench_induced(model, lag, repeat, n_wing=20):
         sets[COMPILED] = strips.StripSet(chord, width, flow, 5.58, 4.0, 0.35, params,
                                          AeroOptions(model=model, lag=lag, induced="lifting-line", kernel="compiled"),
                                          wings=wings)
-        sets[COMPILED].loads(kin, lag_state=state, geometry=flapped_geometry(n_wing))  # load the machine code
+        sets[UNIFORM_COMPILED] = strips.StripSet(chord, width, flow, 5.58, 4.0, 0.35, params,
+                                                 AeroOptions(model=model, lag=lag, kernel="compiled"), wings=wings)
+        for key in (COMPILED, UNIFORM_COMPILED):                     # load the machine code
+            sets[key].loads(kin, lag_state=state, geometry=flapped_geometry(n_wing))
     geos = [flapped_geometry(n_wing, beta=0.35 + 0.01 * i) for i in range(2)]
     hold = sets["lifting-line"].loads(kin, lag_state=state, geometry=geos[0]).switch
     hold = tuple(None if h is None else np.array(h) for h in hold)
@@ -233,9 +241,12 @@ def bench_replay(repeat, cycles):
     if _compiled_available():
         cfgs[COMPILED] = dataclasses.replace(cfg, aero=dataclasses.replace(cfg.aero, induced="lifting-line",
                                                                            kernel="compiled"))
-        ss = strip_set_from_config(cfgs[COMPILED], chord, width, wings=wings, mirror=False)
-        kin, geo, hold, lag = calls[0]
-        ss.loads(kin, lag_state=lag, hold=hold, geometry=geo)              # load the machine code
+        cfgs[UNIFORM_COMPILED] = dataclasses.replace(cfg, aero=dataclasses.replace(cfg.aero, induced="uniform",
+                                                                                   kernel="compiled"))
+        for key in (COMPILED, UNIFORM_COMPILED):
+            ss = strip_set_from_config(cfgs[key], chord, width, wings=wings, mirror=False)
+            kin, geo, hold, lag = calls[0]
+            ss.loads(kin, lag_state=lag, hold=hold, geometry=geo)          # load the machine code
     best = {k: math.inf for k in cfgs}
     cpu = {k: math.inf for k in cfgs}
     built = 0

@@ -31,6 +31,9 @@ def test_aero_kernel_benchmark():
     assert len(rep) == 1 and rep[0]["calls"] > 10 and 0.0 < rep[0]["influence_built_share"] < 1.0
     # the compiled kernels (aero.kernel, the test install has numba) timed in the same rounds
     assert all(r["lifting_line_compiled_s_per_call"] > 0.0 and r["compiled_ratio"] > 0.0 for r in ind + rep)
+    # the compiled uniform kernel: one loop, far cheaper than its numpy path (measured ~1/9)
+    assert all(0.0 < r["uniform_compiled_s_per_call"] < 0.5 * r["uniform_s_per_call"]
+               and r["compiled_ratio_to_compiled_uniform"] > 1.0 for r in ind + rep)
 
 
 def test_rig_cycle_benchmark_lines_and_work_counters():
