@@ -10,9 +10,10 @@ iterative coupling, beam wing, half rig, the prescribed rigid analysis (``struct
 spar-and-film wing (``spar-film``: wings/rect-ar558-spar-film.toml, ``structure.model = 'spar'``,
 its model's default numerics; ``spar-film-1ms``: its earlier ones, 1 ms and regime re-solves),
 the compiled residual path (``compiled``, ``lifting-line-compiled``, ``spar-film-compiled``:
-``aero.kernel = "compiled"``, with numba installed), the air-off floors ``no-air`` and ``spar-film-no-air`` (``aero.model = 'none'``: Exudyn's own work
-and the recorder, no strip loads; not in the default list) and the default plate wing as the ANCF plate (``ancf``, its model's 1/1024 s step; not in the
-default list: ``--variants default,ancf``), then
+``aero.kernel = "compiled"``, with numba installed), the air-off floors ``no-air`` and
+``spar-film-no-air`` (``aero.model = 'none'``: Exudyn's own work and the recorder, no strip
+loads; not in the default list) and the default plate wing as the ANCF plate (``ancf``, its
+model's 1/1024 s step; not in the default list: ``--variants default,ancf``), then
   {"benchmark": "rig_cycle_profile", ...}   time split Exudyn / coupling adapter / kernel / recorder /
                                              stored-states recorder,
                                              and strip evaluations / regime re-solves per step

@@ -299,6 +299,7 @@ class StripSet:
         ind = _EMPTY_2D
         if induced_state is not None:
             st = induced_state
+            # (row 4, the lag state, only passes through the kernel: the caller takes st.lag_y)
             ind = np.array([st.alpha_eff, st.vortex_shift, st.dvx, st.alpha_ind,
                             st.alpha_eff if st.lag_y is None else st.lag_y], dtype=float)
             mode = 3
@@ -309,7 +310,8 @@ class StripSet:
         elif isinstance(lag_state, (_FilterState, tuple)):
             y_n, a_n, dt = ((lag_state.y, lag_state.alpha, lag_state.dt) if isinstance(lag_state, _FilterState)
                             else lag_state)
-            lag_a, lag_b, dt, mode = as_strip_array("lag_state", y_n, n), as_strip_array("lag_state", a_n, n), float(dt), 2
+            lag_a, lag_b = as_strip_array("lag_state", y_n, n), as_strip_array("lag_state", a_n, n)
+            dt, mode = float(dt), 2
         else:
             lag_a, mode = as_strip_array("lag_state", lag_state, n), 1
         if hold is not None:
