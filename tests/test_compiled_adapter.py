@@ -212,3 +212,29 @@ def test_mst_stall_strip_loads_equal_the_numpy_path(opts):
             pairs += [(np.asarray(sa), np.asarray(sb)) for sa, sb in zip(a.switch, b.switch)]
             for x, y in pairs:
                 assert np.abs(x - y).max() <= tol * np.abs(y).max()
+
+
+def test_runs_without_numba():
+    """The README's run command installs no numba: without it the wing models are found (their
+    compiled twins are not imported), a run works, and asking for the compiled kernels is one
+    error line naming the key (exit 2). numba is blocked in a fresh interpreter."""
+    import subprocess
+    import sys
+
+    prog = ("import sys; sys.modules['numba'] = None\n"
+            "from exuflap.rig.wings import model_names\n"
+            "assert 'ffrf' in model_names() and 'spar' in model_names()\n"
+            "from exuflap.cli import main\n"
+            "sys.exit(main(sys.argv[1:]))\n")
+    common = ["run", "--set", "solver.cycles=0.3", "--set", "solver.evaluate_cycles=0.1", "--set", "output.plots=false",
+              "--set", "output.states=false"]
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        ok = subprocess.run([sys.executable, "-c", prog, *common, "--out", f"{tmp}/a"], capture_output=True, text=True,
+                            timeout=300)
+        assert ok.returncode == 0, ok.stderr[-2000:]
+        bad = subprocess.run([sys.executable, "-c", prog, *common, "--set", "aero.kernel=compiled", "--out", f"{tmp}/b"],
+                             capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2
+    assert "aero.kernel" in bad.stderr and "Traceback" not in bad.stderr

@@ -3,6 +3,8 @@
 Every module of ``exuflap.rig.wings`` is imported once (pkgutil); each :class:`WingModel`
 subclass that defines its own ``name`` there is a model (``structure.model = name``). The
 names must equal ``config.STRUCTURE_MODELS`` minus ``"none"`` (tests/test_wings.py fails if not).
+Modules named ``*_kernels`` are left out: they are a model's compiled twins (numba, the
+optional extra), which that model imports only when ``aero.kernel = "compiled"`` asks for them.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ from ...errors import UserError
 from .base import WingModel, mount_root
 
 _PACKAGE = __name__.rpartition(".")[0]
+COMPILED_SUFFIX = "_kernels"
 
 
 @functools.lru_cache(maxsize=None)
@@ -22,6 +25,8 @@ def models() -> dict:
     package = importlib.import_module(_PACKAGE)
     found = {}
     for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda i: i.name):
+        if info.name.endswith(COMPILED_SUFFIX):
+            continue
         module = importlib.import_module(f"{_PACKAGE}.{info.name}")
         for obj in vars(module).values():
             if (isinstance(obj, type) and issubclass(obj, WingModel) and obj.__module__ == module.__name__
