@@ -125,5 +125,12 @@ def _sections_compiled(kernels, rows, sides) -> SectionState:
     m = R.shape[0] * (R.shape[1] // 3)
     vec, rate = np.empty((8, m, 3)), np.empty((2, m))
     kernels.sections(R, np.asarray(sides, float), vec, rate)
+    return from_kernel_arrays(vec, rate)
+
+
+def from_kernel_arrays(vec, rate) -> SectionState:
+    """The SectionState of the compiled kernels' layout (section_kernels.sections, the spar
+    wing's spar_kernels.sections): vec (8, n, 3) = p_le, v_le, a_le, e_c, e_n, p_te, v_te, a_te;
+    rate (2, n) = theta_dot, theta_ddot."""
     return SectionState(p_le=vec[0], v_le=vec[1], a_le=vec[2], e_c=vec[3], e_n=vec[4], theta_dot=rate[0],
                         theta_ddot=rate[1], p_te=vec[5], v_te=vec[6], a_te=vec[7])

@@ -37,8 +37,9 @@ def mst_stall(V_x, v_n_le, v_n_le_dot, theta_dot, theta_ddot, S, P, lag_mode, la
     """Loads of every strip: out (9, n) = normal, chordwise, moment about the LE, alpha_tot,
     alpha_eff, gamma, stall_x (gamma, Eq. 17), x_dyn (Eq. 18), lag_y; regime (n,) int8.
 
-    lag_a, lag_b: the filter's y (lag_mode 1) or y_n, a_n (lag_mode 2); ind (5, n) = the lifting
-    line's alpha_eff, vortex_shift, dvx, alpha_ind, lag_y (lag_mode 3). w0_mode: Eq. 13's w is
+    lag_a, lag_b: the filter's y (lag_mode 1) or y_n, a_n (lag_mode 2); ind (4, n) = the lifting
+    line's alpha_eff, vortex_shift, dvx, alpha_ind (lag_mode 3; lag_y is then nan: the lifting
+    line's state carries it). w0_mode: Eq. 13's w is
     the uniform w0 (S row w0) or, with the lifting line, the induced normal velocity. hold_x,
     hold_dyn: the held regimes' test angles when has_hold."""
     n = V_x.shape[0]
@@ -56,7 +57,6 @@ def mst_stall(V_x, v_n_le, v_n_le_dot, theta_dot, theta_ddot, S, P, lag_mode, la
         lag_y = math.nan
         if lag_mode == 3:
             alpha_eff = ind[0, i]
-            lag_y = ind[4, i]
             Vx_c = Vx + ind[2, i]
             w_n = U * (alpha_eff + ind[1, i]) - 0.5 * ctd
         else:

@@ -204,11 +204,7 @@ class StripSet:
         if self.lifting_line is not None:
             return self._lifting_line_loads(kin, lag_state, hold, geometry)
         if self._compiled is not None:
-            out, regime = self._compiled_loads(kin, lag_state, hold, None)
-            return StripLoads(normal_N=out[0], chordwise_N=out[1], moment_le_Nm=out[2], regime=regime,
-                              alpha_tot=out[3], alpha_eff=out[4], gamma=out[5],
-                              lag_y=None if self.options.lag == "fixed-k" else out[8], switch=(out[6], out[7]),
-                              lag_input=out[3])
+            return self._compiled_loads(kin, lag_state, hold)
         finite = self.finite_wing.terms(geometry)
         t = attached.flow_terms(kin, self.chord, self.theta_bar, self._K, self.params, self.options,
                                 lag_state, n, finite)
@@ -279,19 +275,18 @@ class StripSet:
             cross = cd_c, V_n, V_hat = attached.cross_flow(kin, c * kin.theta_dot, params, options)
             st = solve(weight, induced.shed_separated(cd_c, c, kin.V_x, V_n, V_hat))
         if self._compiled is not None:
-            out, regime = self._compiled_loads(kin, None, used, st)
-            return StripLoads(normal_N=out[0], chordwise_N=out[1], moment_le_Nm=out[2], regime=regime,
-                              alpha_tot=out[3], alpha_eff=out[4], gamma=out[5], lag_y=st.lag_y,
-                              switch=switch, lag_input=st.lag_input)
+            return self._compiled_loads(kin, None, used, st, switch)
         t = terms(st)
         normal, chordwise, moment, regime, _ = model.section_loads(t, K, c, params, options, used, n)
         return StripLoads(normal_N=normal, chordwise_N=chordwise, moment_le_Nm=moment, regime=regime,
                           alpha_tot=t.alpha_tot, alpha_eff=t.alpha_eff, gamma=t.gamma, lag_y=st.lag_y,
                           switch=switch, lag_input=st.lag_input)
 
-    def _compiled_loads(self, kin, lag_state, hold, induced_state):
-        """MST-Stall's loads by the compiled loop (strip_kernels.mst_stall): (out (9, n), regime)
-        with the rows of the kernel, the same arithmetic as flow_terms + section_loads."""
+    def _compiled_loads(self, kin, lag_state, hold, induced_state=None, switch=None) -> StripLoads:
+        """MST-Stall's loads by the compiled loop (strip_kernels.mst_stall), the same arithmetic
+        as flow_terms + section_loads. With the lifting line's ``induced_state``, its lag state
+        and input, and ``switch`` (the state's own switch angles, as _lifting_line_loads works
+        them out) are the loads'."""
         kern, S, P, w0_mode, swapped = self._compiled
         n = self.n
         lag_a = lag_b = _EMPTY
@@ -299,9 +294,7 @@ class StripSet:
         ind = _EMPTY_2D
         if induced_state is not None:
             st = induced_state
-            # (row 4, the lag state, only passes through the kernel: the caller takes st.lag_y)
-            ind = np.array([st.alpha_eff, st.vortex_shift, st.dvx, st.alpha_ind,
-                            st.alpha_eff if st.lag_y is None else st.lag_y], dtype=float)
+            ind = np.array([st.alpha_eff, st.vortex_shift, st.dvx, st.alpha_ind], dtype=float)
             mode = 3
         elif self.options.lag == "fixed-k":
             mode = 0
@@ -323,12 +316,18 @@ class StripSet:
         regime = np.empty(n, dtype=np.int8)
         kern.mst_stall(kin.V_x, kin.v_n_le, kin.v_n_le_dot, kin.theta_dot, kin.theta_ddot, S, P, mode, lag_a, lag_b,
                        dt, w0_mode, swapped, ind, hx, hd, has_hold, out, regime)
-        return out, regime
+        if induced_state is not None:
+            lag_y, lag_input = induced_state.lag_y, induced_state.lag_input
+        else:
+            lag_y, lag_input = (None if mode == 0 else out[8]), out[3]
+        return StripLoads(normal_N=out[0], chordwise_N=out[1], moment_le_Nm=out[2], regime=regime, alpha_tot=out[3],
+                          alpha_eff=out[4], gamma=out[5], lag_y=lag_y,
+                          switch=(out[6], out[7]) if switch is None else switch, lag_input=lag_input)
 
 
 _NO_FINITE = FiniteWingTerms(factor=1.0, w0=None)
 _EMPTY = np.zeros(0)
-_EMPTY_2D = np.zeros((5, 0))
+_EMPTY_2D = np.zeros((4, 0))
 
 
 def _copy_columns(n, copies):

@@ -44,7 +44,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ...aero.sections import SectionState, row_cross
+from ...aero.sections import SectionState, from_kernel_arrays, row_cross
 from ...errors import UserError
 from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
                    chord_twist_deg, compiled_kernels, hat_matrix, sparse_container, strip_widths,
@@ -320,12 +320,9 @@ class SparWing(WingModel):
             rows = np.cumsum([0] + [w.n for w in wings])
             wings[0]._pack = pack = (key, idx, ref, W, side, chord, cuts, rows)
         _, idx, ref, W, side, chord, cuts, rows = pack
-        sd = mbs.systemData
         if wings[0]._wing_kernels is not None:
             return cls._section_states_compiled(wings, mbs, pack)
-        q = np.asarray(sd.GetODE2Coordinates())[idx]
-        qt = np.asarray(sd.GetODE2Coordinates_t())[idx]
-        qtt = np.asarray(sd.GetODE2Coordinates_tt())[idx]
+        q, qt, qtt = (a[idx] for a in system_coordinates(mbs))
         R = rotation_matrices(ref[:, 3:] + q[:, 3:])
         Wg = np.einsum("nij,nj->ni", R, qt[:, 3:])
         AL = np.einsum("nij,nj->ni", R, qtt[:, 3:])
@@ -347,8 +344,7 @@ class SparWing(WingModel):
         for k, w in enumerate(wings):
             a, b, r0, r1 = cuts[k], cuts[k + 1], rows[k], rows[k + 1]
             w._iterate = (R[a:b], qt_n[a:b], qtt_n[a:b]) + tuple(f[r0:r1] for f in frame)
-        return SectionState(p_le=vec[0], v_le=vec[1], a_le=vec[2], e_c=vec[3], e_n=vec[4], theta_dot=rate[0],
-                            theta_ddot=rate[1], p_te=vec[5], v_te=vec[6], a_te=vec[7])
+        return from_kernel_arrays(vec, rate)
 
     def _generalized_forces(self, f_le, f_te, R, e_c):
         """(6 (ne+1),) node forces (global) and moments (node axes) of the strip point forces."""
