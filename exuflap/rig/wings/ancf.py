@@ -50,7 +50,8 @@ from ...aero.sections import SectionState, row_cross, sections_from_rows
 from ...errors import UserError
 from ...threads import one_blas_thread
 from .. import joints
-from .base import PLATE_COLOR, PROCESS_BYTES, WingModel, stiffness_damping_beta, strip_widths
+from .base import (PLATE_COLOR, PROCESS_BYTES, WingModel, newton_damping_factor, sparse_container,
+                   stiffness_damping_beta, strip_widths)
 from .modes import mode_list
 from .section import euler_bernoulli_frequencies, spar_tube
 
@@ -281,7 +282,9 @@ class ANCFWing(WingModel):
         self.load_object = None
         if newton_added_mass:
             nd = NODE_COORDS * 2 * (ns + 1)
-            z = np.zeros((nd, nd))
+            # sparse and empty until the matrices are set: a dense zero square would put all its
+            # entries into every Jacobian and mass matrix
+            z = sparse_container(np.zeros((nd, nd)))
             self.load_object = mbs.AddObject(ii.ObjectGenericODE2(
                 nodeNumbers=self.le_nodes + self.te_nodes, massMatrix=z, stiffnessMatrix=z, dampingMatrix=z,
                 forceVector=np.zeros(nd)))
@@ -289,7 +292,8 @@ class ANCFWing(WingModel):
             width = strip_widths(self.strip_y, L)
             self._ma = rho * math.pi * c_s * c_s / 4.0 * width
             self._da = rho * math.pi * cfg.flow.speed_m_s * c_s * width
-            self._Ma = self._Da = self._en_set = self._obj_idx = None
+            self._Ma = self._Da = self._M_newton = self._en_set = self._obj_idx = None
+            self._f_newton = newton_damping_factor(cfg.solver)
 
     def node_index(self, i: int, j: int) -> int:
         """Index in ``nodes`` of grid node ``i`` (chord, 0 = LE) and ``j`` (span, 0 = root)."""
@@ -359,8 +363,9 @@ class ANCFWing(WingModel):
 
     # -- Newton's matrix: the air's apparent mass and damping ----------------------------------
     def _added_mass_terms(self, mbs):
-        """M q_tt + D q_t of the added matrices into the load object's force vector (they cancel
-        in the residual: only the iteration matrix gains them); the matrices are rebuilt when a
+        """M q_tt + D q_t of the added matrices into the load object's force vector, as
+        (M + f D) q_tt with the one matrix M + f D that carries both (base.newton_damping_factor;
+        they cancel in the residual: only the iteration matrix gains them); rebuilt when a
         strip's normal has turned more than ~5 deg since they were built."""
         q = self._edges(mbs, acc=False)[0]          # positions only: the rates are the object's own
         nn2 = 2 * (self.ns + 1)
@@ -371,9 +376,8 @@ class ANCFWing(WingModel):
         if self._en_set is None or np.min(np.einsum("ij,ij->i", e_n, self._en_set)) < 0.996:
             self._set_added_matrices(mbs, e_n)
         sd = mbs.systemData
-        qt_o = np.asarray(sd.GetODE2Coordinates_t())[self._obj_idx]
         qtt_o = np.asarray(sd.GetODE2Coordinates_tt())[self._obj_idx]
-        mbs.SetObjectParameter(self.load_object, "forceVector", self._Ma @ qtt_o + self._Da @ qt_o)
+        mbs.SetObjectParameter(self.load_object, "forceVector", self._M_newton @ qtt_o)
 
     def _set_added_matrices(self, mbs, e_n):
         """Apparent mass rho pi c^2/4 and damping rho pi U c per strip width on the normal motion
@@ -388,8 +392,9 @@ class ANCFWing(WingModel):
             G[:, edge * nn:(edge + 1) * nn, 6:9] += 0.5 * self._W[:, nn:, None] * e_n[:, None, :]
         G = G.reshape(self.n, -1)
         self._Ma, self._Da, self._en_set = (G.T * self._ma) @ G, (G.T * self._da) @ G, e_n.copy()
-        mbs.SetObjectParameter(self.load_object, "massMatrix", self._Ma)
-        mbs.SetObjectParameter(self.load_object, "dampingMatrix", self._Da)
+        # one mass matrix M + f D for both (base.newton_damping_factor: the same Newton matrix)
+        self._M_newton = self._Ma + self._f_newton * self._Da
+        mbs.SetObjectParameter(self.load_object, "massMatrix", sparse_container(self._M_newton))
 
     # -- read-outs --------------------------------------------------------------------------
     def edge_points(self, mbs, y_m=None):

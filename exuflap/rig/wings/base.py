@@ -169,6 +169,23 @@ def sparse_container(A):
     return mc
 
 
+def newton_damping_factor(solver) -> float:
+    """``gamma' / beta'`` of Exudyn's implicit integrator for ``cfg.solver``: its Newton matrix is
+    ``beta' M + gamma' D + K`` with ``beta' = (1 - alpha_m) / (h^2 beta (1 - alpha_f))`` and
+    ``gamma' = gamma / (h beta)`` (Arnold & Bruls' generalized-alpha, as CSolverImplicitSecondOrder
+    of Exudyn 1.13 sets it up: ``alpha_m = (2 rho - 1)/(rho + 1)``, ``alpha_f = rho/(rho + 1)``,
+    ``gamma = 1/2 + alpha_f - alpha_m``; its Newmark option takes ``alpha_m = alpha_f`` and the
+    ``gamma`` of ``rig.solver.simulation_settings``). So a mass matrix ``M + f D`` gives Newton's
+    matrix exactly what the pair ``M``, ``D`` gives, with one matrix's entries instead of two."""
+    h = solver.step_s
+    if solver.integrator == "newmark":
+        al = (1.0 - solver.spectral_radius) / (1.0 + solver.spectral_radius)
+        return (0.5 + al) * h
+    rho = solver.spectral_radius
+    am, af = (2.0 * rho - 1.0) / (rho + 1.0), rho / (rho + 1.0)
+    return (0.5 + af - am) * h * (1.0 - af) / (1.0 - am)
+
+
 def compiled_kernels(cfg):
     """The compiled kernels (``exuflap.aero.induced_compiled.kernels()``) when the run asks for
     them (``aero.kernel = "compiled"``) and numba loads, else None (the numpy path). The config

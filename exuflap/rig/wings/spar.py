@@ -35,7 +35,9 @@ damping matrices -- the coupling's finite-difference derivatives of the strip lo
 before the first of them an analytic estimate (apparent mass at mid-chord, circulatory damping
 rho pi U c) that also enters the solver's initial accelerations -- with ``M q_tt + D q_t`` of the
 current iterate added to its force vector: they cancel in every residual (the equations are the
-structure's under the strip loads), only the iteration matrix gains them.
+structure's under the strip loads), only the iteration matrix gains them. Both go in as one mass
+matrix ``M + f D`` (``f = gamma'/beta'`` of the integrator, base.newton_damping_factor) with
+``(M + f D) q_tt`` in the force vector: the same Newton matrix from half the sparse entries.
 """
 from __future__ import annotations
 
@@ -47,8 +49,8 @@ import numpy as np
 from ...aero.sections import SectionState, from_kernel_arrays, row_cross
 from ...errors import UserError
 from .base import (BATCHED_SECTIONS, LOCAL_MODES, MODAL_AERO_JACOBIAN, PLATE_COLOR, PROCESS_BYTES, WingModel,
-                   chord_twist_deg, compiled_kernels, hat_matrix, sparse_container, strip_widths,
-                   system_coordinates)
+                   chord_twist_deg, compiled_kernels, hat_matrix, newton_damping_factor, sparse_container,
+                   strip_widths, system_coordinates)
 from .le_beam import (add_le_beam, corotating_dampers, elastic_energy, line_kinetic_energy, lumped_masses,
                       node_axes_in_root, root_clamp)
 from .modes import clamped_ode2_modes, mode_list
@@ -209,7 +211,8 @@ class SparWing(WingModel):
                                                              dampingMatrix=sparse_container(z),
                                                              forceVector=np.zeros(nd6)))
         self._mbs = mbs
-        self._Ma = self._Da = None
+        self._Ma = self._Da = self._M_newton = None
+        self._f_newton = newton_damping_factor(cfg.solver)
         joint, joint_in_root, m0 = root_clamp(mbs, mount, R_nr, self.markers[0])
         self._set_clamp(joint, joint_in_root)
         self.items.update(nodes=list(self.nodes), elements=list(self.elements), ribs=list(self.ribs),
@@ -248,10 +251,11 @@ class SparWing(WingModel):
 
     def _set_matrices(self, Ma, Da):
         # sparse: the dense 6 (ne+1) square would put every zero into each Jacobian and mass
-        # matrix (about half of Exudyn's Jacobian time at 10 elements, measured)
+        # matrix (about half of Exudyn's Jacobian time at 10 elements, measured); one matrix
+        # M + f D for both (module docstring): the damping matrix stays the empty one
         self._Ma, self._Da = Ma, Da
-        self._mbs.SetObjectParameter(self.load_object, "massMatrix", sparse_container(Ma))
-        self._mbs.SetObjectParameter(self.load_object, "dampingMatrix", sparse_container(Da))
+        self._M_newton = Ma + self._f_newton * Da
+        self._mbs.SetObjectParameter(self.load_object, "massMatrix", sparse_container(self._M_newton))
 
     # -- state reads ----------------------------------------------------------------------
     def _index(self, mbs):
@@ -360,10 +364,10 @@ class SparWing(WingModel):
         f_le, f_te = self._check_loads(f_le, f_te)
         if not same_iterate:
             self._section(self._read(mbs))
-        R, qtn, qttn, e_c = self._iterate[:4]
+        R, _, qttn, e_c = self._iterate[:4]
         Q = self._generalized_forces(f_le, f_te, R, e_c)
-        if self._Ma is not None:
-            Q = Q + self._Ma @ qttn.ravel() + self._Da @ qtn.ravel()
+        if self._M_newton is not None:
+            Q = Q + self._M_newton @ qttn.ravel()
         mbs.SetObjectParameter(self.load_object, "forceVector", Q)
 
     # -- modal aero Jacobian: two modes per free node, normal translation and twist --------
