@@ -37,7 +37,9 @@ rho pi U c) that also enters the solver's initial accelerations -- with ``M q_tt
 current iterate added to its force vector: they cancel in every residual (the equations are the
 structure's under the strip loads), only the iteration matrix gains them. Both go in as one mass
 matrix ``M + f D`` (``f = gamma'/beta'`` of the integrator, base.newton_damping_factor) with
-``(M + f D) q_tt`` in the force vector: the same Newton matrix from half the sparse entries.
+``(M + f D) q_tt`` in the force vector: the same Newton matrix from half the sparse entries (the
+analytic estimate alone stays two matrices, so that the initial accelerations see the apparent
+mass alone).
 """
 from __future__ import annotations
 
@@ -211,7 +213,7 @@ class SparWing(WingModel):
                                                              dampingMatrix=sparse_container(z),
                                                              forceVector=np.zeros(nd6)))
         self._mbs = mbs
-        self._Ma = self._Da = self._M_newton = None
+        self._Ma = self._Da = self._M_newton = self._D_newton = None
         self._f_newton = newton_damping_factor(cfg.solver)
         joint, joint_in_root, m0 = root_clamp(mbs, mount, R_nr, self.markers[0])
         self._set_clamp(joint, joint_in_root)
@@ -234,8 +236,10 @@ class SparWing(WingModel):
         if newton_added_mass:
             rho = cfg.flow.density_kg_m3
             c = self.strip_chord
+            # as two matrices: the solver's initial accelerations see the apparent mass alone
             self._set_matrices(*self._analytic_matrices(rho * math.pi * c * c / 4.0 * self.strip_width,
-                                                        rho * math.pi * cfg.flow.speed_m_s * c * self.strip_width))
+                                                        rho * math.pi * cfg.flow.speed_m_s * c * self.strip_width),
+                               merged=False)
 
     def _analytic_matrices(self, ma, da):
         """Apparent mass ``ma`` and normal-force damping ``da`` per strip, acting on the normal
@@ -249,13 +253,15 @@ class SparWing(WingModel):
         G = G.reshape(self.n, -1)
         return (G.T * ma) @ G, (G.T * da) @ G
 
-    def _set_matrices(self, Ma, Da):
+    def _set_matrices(self, Ma, Da, *, merged=True):
         # sparse: the dense 6 (ne+1) square would put every zero into each Jacobian and mass
-        # matrix (about half of Exudyn's Jacobian time at 10 elements, measured); one matrix
-        # M + f D for both (module docstring): the damping matrix stays the empty one
+        # matrix (about half of Exudyn's Jacobian time at 10 elements, measured); merged: one
+        # matrix M + f D for both (module docstring) and an empty damping matrix
         self._Ma, self._Da = Ma, Da
-        self._M_newton = Ma + self._f_newton * Da
-        self._mbs.SetObjectParameter(self.load_object, "massMatrix", sparse_container(self._M_newton))
+        self._M_newton, self._D_newton = (Ma + self._f_newton * Da, None) if merged else (Ma, Da)
+        mbs = self._mbs
+        mbs.SetObjectParameter(self.load_object, "massMatrix", sparse_container(self._M_newton))
+        mbs.SetObjectParameter(self.load_object, "dampingMatrix", sparse_container(np.zeros_like(Da) if merged else Da))
 
     # -- state reads ----------------------------------------------------------------------
     def _index(self, mbs):
@@ -364,10 +370,12 @@ class SparWing(WingModel):
         f_le, f_te = self._check_loads(f_le, f_te)
         if not same_iterate:
             self._section(self._read(mbs))
-        R, _, qttn, e_c = self._iterate[:4]
+        R, qtn, qttn, e_c = self._iterate[:4]
         Q = self._generalized_forces(f_le, f_te, R, e_c)
         if self._M_newton is not None:
             Q = Q + self._M_newton @ qttn.ravel()
+            if self._D_newton is not None:
+                Q = Q + self._D_newton @ qtn.ravel()
         mbs.SetObjectParameter(self.load_object, "forceVector", Q)
 
     # -- modal aero Jacobian: two modes per free node, normal translation and twist --------
