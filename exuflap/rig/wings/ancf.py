@@ -63,8 +63,9 @@ _BYTES_PER_ELEMENT = 400_000
 MAX_ELEMENT_ASPECT = 20.0
 # The air's apparent mass goes into Newton's matrix for skins lighter than this many times the
 # apparent mass per area (rho pi c / 4): measured, the 1.5 mm skin (1.3 x) does not converge
-# without it (contraction ~0.8 per iteration), the default 6 mm plate (5.2 x) runs 1.5 x slower
-# with it (dense blocks in every Jacobian).
+# without it (contraction ~0.8 per iteration); the default 6 mm plate (5.2 x) gains nothing from
+# it (7.3 -> 6.8 iterations a step at the same wall time, with the one sparse matrix M + f D;
+# 1.5 x slower with the dense M and D blocks of before, docs/validation.md section 9).
 ADDED_MASS_RATIO = 3.0
 
 
