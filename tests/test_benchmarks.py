@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -139,3 +140,31 @@ def test_ancf_trapeze_benchmark():
     assert [r["linear_deg"] for r in rows] == [5.0, 30.0]
     assert 1.0 < rows[0]["secant_ratio_ancf"] < rows[1]["secant_ratio_ancf"]
     assert 1.0 < rows[0]["secant_ratio_estimate"] < rows[1]["secant_ratio_estimate"]
+
+
+def test_spar_orbits_period_detection():
+    """benchmarks/spar_orbits.locked_period: the period a sequence of cycle means repeats with
+    over its last 40 cycles; None for an aperiodic one or one that repeats only approximately."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import spar_orbits
+
+    rng = np.random.default_rng(3)
+    pattern = rng.normal(4.7, 0.05, 7)
+    locked = np.concatenate([rng.normal(4.7, 0.05, 25), np.tile(pattern, 12)])
+    assert spar_orbits.locked_period(locked) == 7
+    assert spar_orbits.locked_period(np.full(60, 4.7)) == 1
+    assert spar_orbits.locked_period(rng.normal(4.7, 0.05, 150)) is None
+    assert spar_orbits.locked_period(locked + rng.normal(0.0, 1e-5, locked.size)) is None
+    t = np.linspace(0.0, 1.0, 401)                  # 4 cycles of 0.25 s: cycles 3 and 4 averaged
+    assert np.allclose(spar_orbits.cycle_means(t, np.floor(t / 0.25 - 1e-9), 0.25), [2.0, 3.0])
+
+
+def test_spar_orbits_benchmark_lines():
+    """Tiny settings: one realization of the one-solve scheme over 4 cycles; the ensemble line
+    carries its mean; the mean vertical load cell is the spar wing's (4-5 N at pitch 20)."""
+    rows = _lines("spar_orbits.py", "--cycles", "4", "--tolerances", "1e-4", "--max-iterations", "1")
+    run = next(r for r in rows if r["benchmark"] == "spar_orbit")
+    ens = next(r for r in rows if r["benchmark"] == "spar_orbit_ensemble")
+    assert run["max_iterations"] == 1 and run["step_s"] == 0.00390625 and run["wall_s"] > 0
+    assert 4.0 < run["mean_loadcell_vertical_N"] < 5.2 and run["period_cycles_vertical"] is None
+    assert ens["runs"] == 1 and ens["mean_loadcell_vertical_N"] == run["mean_loadcell_vertical_N"]
