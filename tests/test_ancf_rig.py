@@ -15,6 +15,7 @@ from pathlib import Path
 
 from exuflap import simulate
 from exuflap.results import cycle_stats
+from exuflap.config import load_run
 from exuflap.sweeps import load_sweep
 
 RUNS = Path(__file__).resolve().parents[1] / "runs"
@@ -71,3 +72,27 @@ def test_ancf_loadcell_is_aero_plus_inertial(pitch20):
         resid = c[lc] - c[aero] - c[inert]
         peak = np.abs(c[lc]).max()
         assert np.abs(resid[1:]).max() < 2e-3 * peak, f"{lc}: max |lc - aero - inertial| {np.abs(resid).max()}"
+
+
+def test_newton_terms_do_not_change_the_plate_wings_solution(monkeypatch):
+    """The air's apparent mass and damping in Newton's matrix (the load object, for skins lighter
+    than ADDED_MASS_RATIO x the air's apparent mass) cancel in every residual, so switched on for
+    the 6 mm plate (which does without them) the solution stays the same. This plate's system
+    has only constant mass matrices (ANCF plate, links on rotation-vector nodes), which Exudyn
+    computes once unless told otherwise: with the load object's matrix written during the solve
+    the terms did not cancel, and 1 cycle's mean vertical load cell moved by 19 %, the tip
+    deflection's by 57 % (median difference 1.3e-2 of the peak; measured before
+    WingModel.updates_mass_matrix). Now: means within 0.2 % / 0.4 %, median 5e-4 of the peak
+    (Newton's stopping error from the start's large residuals; the periodic state of cycles 4-6
+    agrees to 2e-4)."""
+    import exuflap.rig.wings.ancf as ancf
+
+    cfg = load_run(str(RUNS / "paper-pitch20.toml"), {"structure.model": "ancf", "rig.layout": "half",
+                                                      "solver.cycles": 1.0, "solver.step_s": STEP,
+                                                      "output.plots": False, "output.states": False})
+    off = simulate.run(cfg).columns
+    monkeypatch.setattr(ancf, "ADDED_MASS_RATIO", 100.0)
+    on = simulate.run(cfg).columns
+    for key, tol in (("loadcell_vertical_N", 0.01), ("loadcell_horizontal_N", 0.01), ("tip_deflection_m", 0.02)):
+        assert np.mean(on[key]) == pytest.approx(np.mean(off[key]), rel=tol), key
+        assert np.median(np.abs(on[key] - off[key])) < 2e-3 * np.abs(off[key]).max(), key
