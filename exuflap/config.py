@@ -76,8 +76,9 @@ class AeroConfig:
     blend_deg: float = _f(0.0, ge=0.0, le=10.0, doc="width of the smooth regime blend; 0 = sharp")
     kinematics: str = _f("section-frame", choices=("section-frame", "scalar"))
     induced: str = _f("uniform", choices=_KERNEL_INDUCED, doc="one finite-wing factor, or the lifting line (mst-spec 10)")
-    kernel: str = _f("numpy", choices=_KERNELS, doc="the per-evaluation work of the lifting line, the strips' section "
-                     "states and the ffrf wing's load application in numpy, or compiled by numba (pip install "
+    kernel: str = _f("numpy", choices=_KERNELS, doc="the per-evaluation work (the lifting line, MST-Stall's strip "
+                     "loads, the section states, the ffrf and spar wings' load application) in numpy, or "
+                     "compiled by numba (pip install "
                      "'exuflap[fast]'): the same loads to round-off, faster per evaluation, about 0.5 s more "
                      "start-up per process")
 

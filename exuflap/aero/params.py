@@ -130,10 +130,11 @@ class AeroOptions:
     induced           'uniform': one finite-wing factor AR/(2+AR), one mean downwash and Jones' lag
                       for every strip (mst-spec 3.1, the paper's) | 'lifting-line': horseshoes on
                       both wings' instantaneous strips, circulation per evaluation (mst-spec 10)
-    kernel            'numpy' | 'compiled': the lifting line's per-evaluation work in numpy, or in
-                      numba-compiled loops (exuflap.aero.induced_compiled; the same results to
-                      round-off); the uniform model's strip kernel has numpy only (the coupling's
-                      section states and the ffrf wing's load application compile with either)
+    kernel            'numpy' | 'compiled': the per-evaluation work in numpy, or in numba-compiled
+                      loops (exuflap.aero.induced_compiled; the same results to round-off): the
+                      lifting line, MST-Stall's strip loads (either induced option), the section
+                      states and the ffrf and spar wings' load application; MST's strip loads
+                      have numpy only
     """
 
     model: str = "mst-stall"

@@ -293,7 +293,7 @@ class ANCFWing(WingModel):
             width = strip_widths(self.strip_y, L)
             self._ma = rho * math.pi * c_s * c_s / 4.0 * width
             self._da = rho * math.pi * cfg.flow.speed_m_s * c_s * width
-            self._Ma = self._Da = self._M_newton = self._en_set = self._obj_idx = None
+            self._M_newton = self._en_set = self._obj_idx = None
             self._f_newton = newton_damping_factor(cfg.solver)
             # its mass matrix is written during the solve (lazily, and whenever the strips have
             # turned): the plate's and the links' are constant, so without this Exudyn would keep
@@ -396,9 +396,9 @@ class ANCFWing(WingModel):
             G[:, edge * nn:(edge + 1) * nn, 0:3] += 0.5 * self._W[:, :nn, None] * e_n[:, None, :]
             G[:, edge * nn:(edge + 1) * nn, 6:9] += 0.5 * self._W[:, nn:, None] * e_n[:, None, :]
         G = G.reshape(self.n, -1)
-        self._Ma, self._Da, self._en_set = (G.T * self._ma) @ G, (G.T * self._da) @ G, e_n.copy()
+        self._en_set = e_n.copy()
         # one mass matrix M + f D for both (base.newton_damping_factor: the same Newton matrix)
-        self._M_newton = self._Ma + self._f_newton * self._Da
+        self._M_newton = (G.T * (self._ma + self._f_newton * self._da)) @ G
         mbs.SetObjectParameter(self.load_object, "massMatrix", sparse_container(self._M_newton))
 
     # -- read-outs --------------------------------------------------------------------------

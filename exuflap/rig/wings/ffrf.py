@@ -97,11 +97,10 @@ class FFRFWing(WingModel):
     @classmethod
     def section_states(cls, wings, mbs) -> SectionState:
         """All strips of several ffrf wings in one vectorized pass (``batched_sections``)."""
-        if wings[0]._kernels is None:
-            return sections_from_rows([w.strip_rows(mbs) for w in wings], [w.side for w in wings])
-        coordinates = system_coordinates(mbs)       # read once for all wings
+        kernels = wings[0]._kernels
+        coordinates = None if kernels is None else system_coordinates(mbs)   # compiled: read once for all wings
         return sections_from_rows([w.strip_rows(mbs, coordinates) for w in wings], [w.side for w in wings],
-                                  compiled=wings[0]._kernels)
+                                  compiled=kernels)
 
     # -- construction ---------------------------------------------------------------------
     def __init__(self, mbs, cfg, side, mount, strip_y, *, gravity=True):
