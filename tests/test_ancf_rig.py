@@ -81,10 +81,10 @@ def test_newton_terms_do_not_change_the_plate_wings_solution(monkeypatch):
     has only constant mass matrices (ANCF plate, links on rotation-vector nodes), which Exudyn
     computes once unless told otherwise: with the load object's matrix written during the solve
     the terms did not cancel, and 1 cycle's mean vertical load cell moved by 19 %, the tip
-    deflection's by 57 % (median difference 1.3e-2 of the peak; measured before
-    WingModel.updates_mass_matrix). Now: means within 0.2 % / 0.4 %, median 5e-4 of the peak
-    (Newton's stopping error from the start's large residuals; the periodic state of cycles 4-6
-    agrees to 2e-4)."""
+    deflection's by 57 % (median difference 1.3e-2 of the peak; measured before the solver
+    recomputed the mass matrix at every residual). Now: means within 0.2 % / 0.4 %, median 5e-4
+    of the peak (Newton's stopping error from the start's large residuals; the periodic state of
+    cycles 4-6 agrees to 2e-4)."""
     import exuflap.rig.wings.ancf as ancf
 
     cfg = load_run(str(RUNS / "paper-pitch20.toml"), {"structure.model": "ancf", "rig.layout": "half",

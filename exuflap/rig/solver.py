@@ -71,6 +71,13 @@ def simulation_settings(cfg, n_steps: int, end_time: float, coupling=None):
     ti.newton.relativeTolerance = s.relative_tolerance
     ti.newton.absoluteTolerance = s.relative_tolerance   # a zero initial residual (no gravity, no aero) is round-off only
     ti.adaptiveStep = False
+    # Exudyn computes a system mass matrix it finds constant (every body's is: the ANCF plate's,
+    # rigid links on rotation-vector nodes) once and reuses it. The wings' load objects write
+    # their mass matrices (Newton terms, cancelled by the same terms in their force vectors)
+    # during the solve, so the matrix is recomputed at every residual: reused, the terms stopped
+    # cancelling and changed the solution (the ANCF plate's mean load cell by 4 %); recomputed,
+    # the ANCF default plate's run costs the same (docs/validation.md section 9).
+    ti.reuseConstantMassMatrix = False
     if coupling is not None:
         # Discontinuous iterations: the paper's sub-iterations (iterative coupling, tolerance on
         # the elastic deformation) or the implicit coupling's regime check (error 0 or 1e10).
@@ -205,13 +212,6 @@ def simulate_rig(cfg, coupling=None, *, add_wing=None, return_system=False, obse
     rig.add_post_step(interrupts.keep_going)
     rig.install_user_functions(mbs)
     ss = simulation_settings(cfg, n_steps, end, coupling)
-    if any(getattr(w, "updates_mass_matrix", False) for w in rig.wings):   # optional for stand-in wings
-        # Exudyn computes a system mass matrix it finds constant (every body's is: the ANCF
-        # plate's, rigid links on rotation-vector nodes) once and reuses it; a wing that writes a
-        # load object's mass matrix during the solve (its Newton terms, cancelled by the same
-        # terms in its force vector) needs it recomputed at every residual, or the terms stop
-        # cancelling and change the solution (measured: the ANCF plate's mean load cell by 4 %)
-        ss.timeIntegration.reuseConstantMassMatrix = False
     if solution_file is not None:
         _write_solution(ss, solution_file, h * cfg.output.every)
     if view is not None:

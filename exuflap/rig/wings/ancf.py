@@ -295,10 +295,6 @@ class ANCFWing(WingModel):
             self._da = rho * math.pi * cfg.flow.speed_m_s * c_s * width
             self._M_newton = self._en_set = self._obj_idx = None
             self._f_newton = newton_damping_factor(cfg.solver)
-            # its mass matrix is written during the solve (lazily, and whenever the strips have
-            # turned): the plate's and the links' are constant, so without this Exudyn would keep
-            # the mass matrix of the start and the terms would not cancel (rig.solver)
-            self.updates_mass_matrix = True
 
     def node_index(self, i: int, j: int) -> int:
         """Index in ``nodes`` of grid node ``i`` (chord, 0 = LE) and ``j`` (span, 0 = root)."""

@@ -286,10 +286,7 @@ class WingModel(abc.ABC):
     Built attributes: ``cfg``, ``side``, ``strip_y`` (n,), ``n``, ``section``
     (:class:`~exuflap.rig.wings.section.WingSection`), ``chord``, ``half_span``, ``mass_kg``
     (of the built wing), ``mount``, ``items`` (Exudyn item numbers by role; always
-    ``"clamp_joint"``), ``gravity_loads`` (load numbers of the wing's weight, may be empty),
-    ``updates_mass_matrix`` (True where the wing writes an object's mass matrix during the solve,
-    as the Newton terms of a load object: the solver must then recompute the system's mass matrix
-    at every residual even where all its bodies' are constant, rig.solver.simulate_rig).
+    ``"clamp_joint"``), ``gravity_loads`` (load numbers of the wing's weight, may be empty).
     """
 
     name: ClassVar[str]
@@ -297,8 +294,6 @@ class WingModel(abc.ABC):
     solver_defaults: ClassVar[Mapping[str, object]] = MappingProxyType({})
     # the dotted keys that size the model's memory (named when the pre-flight check refuses)
     size_keys: ClassVar[tuple] = ()
-    # set True by a wing that writes an object's mass matrix during the solve (docstring)
-    updates_mass_matrix: bool = False
 
     # -- class level ----------------------------------------------------------------------
     @classmethod

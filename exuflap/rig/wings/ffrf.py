@@ -189,7 +189,6 @@ class FFRFWing(WingModel):
         self._Psi_pts = self._Psi_s[:6 * n]      # (2n*3, nm): LE then TE point rows
         self._x_pts = self._x_s[:2 * n]
         self._M_aero = self._D_aero = None
-        self.updates_mass_matrix = True     # set_aero_matrices writes the modal force object's (rig.solver)
         self._read = None
         self._frame_state = self._frame_rates = None   # strip_rows: frame origin, R, local omega, rows; coordinate rates
         # aero.kernel = "compiled": the residual path's arithmetic (strip rows, section states, loads)

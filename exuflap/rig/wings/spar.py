@@ -215,7 +215,6 @@ class SparWing(WingModel):
         self._mbs = mbs
         self._Ma = self._Da = self._M_newton = self._D_newton = None
         self._f_newton = newton_damping_factor(cfg.solver)
-        self.updates_mass_matrix = True     # set_aero_matrices writes the load object's (rig.solver)
         joint, joint_in_root, m0 = root_clamp(mbs, mount, R_nr, self.markers[0])
         self._set_clamp(joint, joint_in_root)
         self.items.update(nodes=list(self.nodes), elements=list(self.elements), ribs=list(self.ribs),
